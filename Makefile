@@ -1,0 +1,37 @@
+# The two commands a newcomer needs: `make demo` and `make test`. Each creates .venv on first use.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+export SDL_VIDEODRIVER ?= dummy
+export SDL_AUDIODRIVER ?= dummy
+export MPLBACKEND ?= Agg
+export PYGAME_HIDE_SUPPORT_PROMPT := 1
+
+.PHONY: demo test lint bench recordings clean
+
+$(STAMP): pyproject.toml constraints.txt
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/hcs-gym demo
+
+test: $(STAMP)
+	$(BIN)/ruff check hcs_gym agents tests benchmarks recordings
+	$(BIN)/python -m pytest -n 2 -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check hcs_gym agents tests benchmarks recordings
+	$(BIN)/ruff format --check hcs_gym agents tests benchmarks recordings
+
+bench: $(STAMP)
+	for script in benchmarks/*.py; do $(BIN)/python $$script || exit 1; done
+
+recordings: $(STAMP)
+	$(BIN)/python recordings/make_recordings.py
+
+clean:
+	rm -rf $(VENV) runs .pytest_cache .ruff_cache

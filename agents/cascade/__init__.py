@@ -1,0 +1,1 @@
+"""Cascade neural networks with variable activation functions, trained by NDEKF or quickprop."""

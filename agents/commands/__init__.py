@@ -1,0 +1,1 @@
+"""Sub-commands of ``hcs-gym``, one module each (see :mod:`agents.cli`)."""

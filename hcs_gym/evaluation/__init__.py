@@ -1,0 +1,1 @@
+"""Skill criteria and stability profiles for any SB3-style policy."""

@@ -1,0 +1,1 @@
+"""HMM-based stochastic similarity between trajectories (article eq. 12-26)."""
