@@ -1,0 +1,90 @@
+"""``hcs-gym record``: record a scripted driver preset headless into a Minari dataset."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from hcs_gym.recording.cli_args import add_dataset_arguments, output_path, write_mode
+
+HELP = "record a scripted driver preset (headless, progress bar) into a Minari dataset"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--driver", required=True, metavar="PRESET", help="a preset of agents.scripted")
+    add_dataset_arguments(parser)
+    parser.add_argument(
+        "--noise-seed", type=int, default=0, metavar="S", help="seed of the driver's motor noise (default 0)"
+    )
+    parser.add_argument(
+        "--perturb",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("STEER_RAD", "FORCE_N"),
+        help="inject seeded perturbations of these standard deviations into the applied "
+        "command; the driver's intended command is stored too",
+    )
+    parser.add_argument(
+        "--perturb-hold",
+        type=int,
+        default=25,
+        metavar="STEPS",
+        help="steps each perturbation is held (default 25 = 0.5 s)",
+    )
+    parser.add_argument(
+        "--perturb-fraction",
+        type=float,
+        default=0.5,
+        metavar="F",
+        help="fraction of the hold windows that are perturbed (default 0.5)",
+    )
+    parser.add_argument(
+        "--perturb-seed", type=int, default=0, metavar="S", help="perturbation seed (default 0)"
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    from agents.scripted import preset
+    from hcs_gym.recording import DriverInfo, Perturbation, record
+
+    out = output_path(args, args.driver)
+    try:
+        driver = preset(args.driver, seed=args.noise_seed)
+        perturbation = None
+        if args.perturb is not None:
+            perturbation = Perturbation(
+                steer_std_rad=args.perturb[0],
+                force_std_n=args.perturb[1],
+                hold_steps=args.perturb_hold,
+                active_fraction=args.perturb_fraction,
+                seed=args.perturb_seed,
+            )
+        committed: list[str] = []
+        record(
+            driver,
+            DriverInfo.of(driver, args.driver, "scripted"),
+            out,
+            n_episodes=args.episodes,
+            road_seed=args.road_seed,
+            road_length_m=args.road_length,
+            mode=write_mode(args),
+            perturbation=perturbation,
+            progress=not args.quiet,
+            on_commit=lambda index, run: committed.append(
+                f"episode {index}: {run.n_steps} steps, {run.end_reason}"
+            ),
+        )
+    except KeyboardInterrupt:
+        print(f"interrupted: {len(committed)} episode(s) of this session are safe in {out}", file=sys.stderr)
+        return 130
+    except ValueError as error:
+        print(f"hcs-gym record: error: {error}", file=sys.stderr)
+        return 2
+    print("\n".join(committed))
+    print(
+        f"{len(committed)} episode(s) → {out}  (hcs_gym.recording.load({str(out)!r}) or "
+        f"minari.MinariDataset({str(out / 'data')!r}))"
+    )
+    return 0

@@ -1,0 +1,46 @@
+"""Demonstrations of HCSDriving-v0 as Minari datasets: record, load, replay; a person's input.
+
+* :mod:`~hcs_gym.recording.schema` — the versioned per-episode metadata (:class:`EpisodeMetadata`).
+* :mod:`~hcs_gym.recording.storage` — crash-safe Minari HDF5 datasets (:class:`DatasetWriter`).
+* :mod:`~hcs_gym.recording.loader` — :func:`load`: episodes with named arrays (:class:`Episode`).
+* :mod:`~hcs_gym.recording.recorder` — :func:`record` any SB3-style policy; :class:`EpisodeRun`.
+* :mod:`~hcs_gym.recording.perturbation` — seeded command perturbations (:class:`Perturbation`).
+* :mod:`~hcs_gym.recording.replayer` — open-loop :func:`replay` with the largest differences.
+* :mod:`~hcs_gym.recording.keyboard` — keyboard/gamepad → command, as pure functions.
+* :mod:`~hcs_gym.recording.session` — a person driving in the window (``hcs-gym drive``).
+* :mod:`~hcs_gym.recording.cli_args` — the options ``hcs-gym record`` and ``drive`` share.
+
+Plain Minari reads every dataset written here: ``minari.MinariDataset("PATH/data")``, or
+``minari.load_dataset("NAME-v0")`` with ``MINARI_DATASETS_PATH`` set to the directory holding
+``NAME-v0`` (Minari's default, ``~/.minari/datasets``, is never written by hcs-gym).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "FORMAT_VERSION": "storage",
+    "SCHEMA_VERSION": "schema",
+    "DatasetError": "storage",
+    "DatasetWriter": "storage",
+    "DriverInfo": "recorder",
+    "Episode": "loader",
+    "EpisodeMetadata": "schema",
+    "EpisodeRun": "recorder",
+    "Perturbation": "perturbation",
+    "ReplayReport": "replayer",
+    "load": "loader",
+    "record": "recorder",
+    "replay": "replayer",
+    "replay_episode": "replayer",
+}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    """Import the submodule of an exported name on first use (keeps ``hcs-gym --help`` fast)."""
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)

@@ -1,0 +1,233 @@
+"""A person at the keyboard or gamepad as a policy: key state → command, as pure functions.
+
+Keyboard (arrows or WASD): while left/right is held the steering angle ramps at a limited rate toward
+its stop (+ is to the left, as in the env) and it re-centres when released; while gas is held P_f
+ramps up to the action space's maximum (+4000 N), while brake is held down to its minimum (−8000 N)
+— one signed P_f, as the article's eq. (30) note says — and with both pedals released it returns to
+0 (coasting). Brake wins when both are held. The rates are :class:`RampRates`; their defaults
+(full lock in 0.4 s, full gas in 0.5 s, full brake in 0.5 s) are our choice, the article gives none.
+
+Gamepad (pygame-ce joystick): one stick's horizontal axis steers (left = +delta), its vertical axis
+(up = gas, down = brake) sets P_f proportionally, both with a dead zone. Analog axes already give a
+person rate-limited hands, so no ramp is added.
+
+Events are read from pygame's queue by :class:`InputTracker` (which keeps its own set of held keys,
+so posted events drive it exactly like real ones: ``pygame.key.get_pressed`` would ignore posted
+events). Space toggles pause, Esc or closing the window ends the session.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ControlKeys:
+    """Which driving keys are held."""
+
+    left: bool = False
+    right: bool = False
+    gas: bool = False
+    brake: bool = False
+
+
+@dataclass(frozen=True)
+class RampRates:
+    """How fast keyboard commands move, per second."""
+
+    steer_radps: float = 0.5
+    """Toward the stop while left/right is held."""
+    centre_radps: float = 1.0
+    """Back toward 0 when released (or when steering against the current side)."""
+    gas_nps: float = 8000.0
+    brake_nps: float = 16000.0
+    release_nps: float = 16000.0
+    """Back toward 0 N with both pedals released (or when switching pedal)."""
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            if not value > 0:
+                raise ValueError(f"RampRates.{name} must be > 0, got {value}")
+
+
+@dataclass(frozen=True)
+class GamepadAxes:
+    """Which joystick axes drive, and the dead zone (fraction of full travel) around rest."""
+
+    steer: int = 0
+    pedal: int = 1
+    deadzone: float = 0.08
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.deadzone < 1:
+            raise ValueError(f"GamepadAxes.deadzone must be in [0, 1), got {self.deadzone}")
+
+
+DEFAULT_RAMP_RATES = RampRates()
+DEFAULT_GAMEPAD_AXES = GamepadAxes()
+
+
+def _approach(value: float, target: float, max_step: float) -> float:
+    """``value`` moved toward ``target`` by at most ``max_step``."""
+    return float(np.clip(target, value - max_step, value + max_step))
+
+
+def ramp_command(
+    command: np.ndarray,
+    keys: ControlKeys,
+    low: np.ndarray,
+    high: np.ndarray,
+    dt_s: float,
+    rates: RampRates = DEFAULT_RAMP_RATES,
+) -> np.ndarray:
+    """The keyboard command one step of ``dt_s`` after ``command`` = (delta_rad, P_f_N) with ``keys`` held.
+
+    ``low``/``high`` are the action bounds (the stops). Steering toward the side it already points
+    to moves at ``steer_radps``; back toward (and through) the centre at least at ``centre_radps``.
+    """
+    steer, force = float(command[0]), float(command[1])
+    direction = int(keys.left) - int(keys.right)
+    steer_target = float(high[0]) if direction > 0 else float(low[0]) if direction < 0 else 0.0
+    if direction == 0:
+        steer_rate = rates.centre_radps
+    elif steer * direction < 0:  # steering back through the centre to the other side
+        steer_rate = max(rates.steer_radps, rates.centre_radps)
+    else:
+        steer_rate = rates.steer_radps
+    if keys.brake:
+        force_target, force_rate = float(low[1]), rates.brake_nps
+    elif keys.gas:
+        force_target, force_rate = float(high[1]), rates.gas_nps
+    else:
+        force_target, force_rate = 0.0, rates.release_nps
+    if force * force_target < 0:  # switching pedal: lift off at least as fast as releasing
+        force_rate = max(force_rate, rates.release_nps)
+    return np.array(
+        [_approach(steer, steer_target, steer_rate * dt_s), _approach(force, force_target, force_rate * dt_s)]
+    )
+
+
+def _deadzoned(value: float, deadzone: float) -> float:
+    magnitude = max(0.0, min(1.0, abs(value)) - deadzone) / (1.0 - deadzone)
+    return float(np.copysign(magnitude, value))
+
+
+def gamepad_command(
+    steer_axis: float,
+    pedal_axis: float,
+    low: np.ndarray,
+    high: np.ndarray,
+    deadzone: float = DEFAULT_GAMEPAD_AXES.deadzone,
+) -> np.ndarray:
+    """Command from stick positions in [−1, 1] (SDL: left and up are negative).
+
+    Stick left → +delta up to ``high[0]``, right → down to ``low[0]``; stick up → P_f up to
+    ``high[1]`` (gas), down → down to ``low[1]`` (brake); linear outside the dead zone.
+    """
+    steer = _deadzoned(steer_axis, deadzone)
+    pedal = _deadzoned(pedal_axis, deadzone)
+    delta = -steer * float(high[0]) if steer < 0 else steer * float(low[0])
+    force = -pedal * float(high[1]) if pedal < 0 else pedal * float(low[1])
+    return np.array([delta + 0.0, force + 0.0])  # + 0.0 turns -0.0 into 0.0
+
+
+@dataclass
+class InputTracker:
+    """The state of the person's input, updated from pygame's event queue by :meth:`poll`."""
+
+    held: set[str] = field(default_factory=set)
+    paused: bool = False
+    quit_requested: bool = False
+
+    def poll(self) -> None:
+        """Consume every pending pygame event (call once per frame)."""
+        import pygame
+
+        key_names = {
+            pygame.K_LEFT: "left",
+            pygame.K_a: "left",
+            pygame.K_RIGHT: "right",
+            pygame.K_d: "right",
+            pygame.K_UP: "gas",
+            pygame.K_w: "gas",
+            pygame.K_DOWN: "brake",
+            pygame.K_s: "brake",
+        }
+        for event in pygame.event.get():
+            if event.type == pygame.QUIT:
+                self.quit_requested = True
+            elif event.type == pygame.WINDOWFOCUSLOST:
+                self.held.clear()  # key-up events are lost while another window has the focus
+            elif event.type == pygame.KEYDOWN:
+                if event.key == pygame.K_ESCAPE:
+                    self.quit_requested = True
+                elif event.key == pygame.K_SPACE:
+                    self.paused = not self.paused
+                elif event.key in key_names:
+                    self.held.add(key_names[event.key])
+            elif event.type == pygame.KEYUP and event.key in key_names:
+                self.held.discard(key_names[event.key])
+
+    def controls(self) -> ControlKeys:
+        """The driving keys held now."""
+        return ControlKeys(**{name: name in self.held for name in ("left", "right", "gas", "brake")})
+
+
+class HumanDriver:
+    """A person as an SB3-style policy: ``predict`` returns the command their input gives now.
+
+    The caller polls ``tracker`` once per frame (for pause and quit as well); ``predict`` ignores
+    the observation and advances the keyboard ramp by one step, or reads the gamepad's axes.
+    Single env only (a person drives one car); ``episode_start`` re-centres the controls.
+    """
+
+    def __init__(
+        self,
+        low: np.ndarray,
+        high: np.ndarray,
+        dt_s: float,
+        tracker: InputTracker,
+        rates: RampRates = DEFAULT_RAMP_RATES,
+        joystick: Any | None = None,
+        axes: GamepadAxes = DEFAULT_GAMEPAD_AXES,
+    ) -> None:
+        self.low, self.high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
+        self.dt_s, self.tracker, self.rates = dt_s, tracker, rates
+        self.joystick, self.axes = joystick, axes
+        self.command = np.zeros(2)
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """What the recording stores as ``driver_params``."""
+        if self.joystick is not None:
+            return {"input": "gamepad", "joystick_name": self.joystick.get_name(), **asdict(self.axes)}
+        return {"input": "keyboard", **asdict(self.rates)}
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: None = None,
+        episode_start: np.ndarray | bool | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """The command for this step, (delta_rad, P_f_N) float32, and no recurrent state."""
+        if np.asarray(observation).ndim != 1:
+            raise ValueError(f"HumanDriver drives one car: observation shape {np.shape(observation)}")
+        if episode_start is not None and np.any(episode_start):
+            self.command = np.zeros(2)
+        if self.joystick is not None:
+            self.command = gamepad_command(
+                self.joystick.get_axis(self.axes.steer),
+                self.joystick.get_axis(self.axes.pedal),
+                self.low,
+                self.high,
+                self.axes.deadzone,
+            )
+        else:
+            self.command = ramp_command(
+                self.command, self.tracker.controls(), self.low, self.high, self.dt_s, self.rates
+            )
+        return self.command.astype(np.float32), None
