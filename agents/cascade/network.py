@@ -1,0 +1,94 @@
+"""The cascade network itself (article Fig. 1): weight layout, forward pass and eq. (1).
+
+Layout, on standardised inputs x (n_x values) and outputs:
+
+* the feature vector of a pattern is ``[1, x_1..x_nx, h_1..h_nh]`` - bias, inputs, then hidden
+  units in installation order; its first ``n_i = 1 + n_x`` entries are the article's n_i input
+  units "including the bias unit";
+* hidden unit h (0-based) has input weights over the first ``n_i + h`` features (bias, inputs and
+  every earlier hidden unit) and an activation g_h: ``feature[n_i + h] = g_h(w_h . feature[:n_i + h])``;
+* output j is linear: ``y_j = W[j] . feature`` (n_i + n_h weights).
+
+So the network has ``n_o n_i + n_h (n_i + n_o) + n_h (n_h - 1) / 2`` weights, eq. (1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from agents.cascade.activations import activate_array, activation_code
+
+
+def n_weights(n_inputs_with_bias: int, n_hidden: int, n_outputs: int) -> int:
+    """Eq. (1): connections of a cascade network with n_i inputs (bias included), n_h hidden, n_o outputs."""
+    n_i, n_h, n_o = n_inputs_with_bias, n_hidden, n_outputs
+    return n_i * n_o + n_h * (n_i + n_o) + (n_h - 1) * n_h // 2
+
+
+def bias_and_inputs(x: np.ndarray) -> np.ndarray:
+    """The first n_i features of every pattern: a column of ones, then the inputs."""
+    return np.hstack([np.ones((x.shape[0], 1)), x])
+
+
+@dataclass
+class CascadeNetwork:
+    """Weights and activations of a cascade network on standardised inputs and outputs."""
+
+    n_inputs: int  # n_x, without the bias
+    n_outputs: int
+    hidden_weights: list[np.ndarray] = field(default_factory=list)  # unit h: (n_i + h,)
+    hidden_activations: list[str] = field(default_factory=list)
+    output_weights: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (n_o, n_i + n_h)
+
+    def __post_init__(self) -> None:
+        if self.output_weights.size == 0:
+            self.output_weights = np.zeros((self.n_outputs, 1 + self.n_inputs))
+
+    @property
+    def n_hidden(self) -> int:
+        return len(self.hidden_weights)
+
+    @property
+    def n_weights(self) -> int:
+        """Eq. (1), and also the number of free parameters actually stored."""
+        return n_weights(1 + self.n_inputs, self.n_hidden, self.n_outputs)
+
+    def add_unit(self, input_weights: np.ndarray, activation: str, features: np.ndarray) -> np.ndarray:
+        """Install (freeze) a hidden unit; return ``features`` with the unit's column appended."""
+        expected = 1 + self.n_inputs + self.n_hidden
+        if input_weights.shape != (expected,):
+            raise ValueError(
+                f"hidden unit {self.n_hidden}: needs {expected} input weights, got {input_weights.shape}"
+            )
+        self.hidden_weights.append(np.array(input_weights, dtype=np.float64))
+        self.hidden_activations.append(activation)
+        column = unit_values(input_weights, activation, features)
+        return np.hstack([features, column[:, None]])
+
+    def truncate(self, n_hidden: int, output_weights: np.ndarray) -> None:
+        """Keep the first ``n_hidden`` units with the given output weights (early-stopping rollback)."""
+        del self.hidden_weights[n_hidden:]
+        del self.hidden_activations[n_hidden:]
+        self.output_weights = output_weights.copy()
+
+    def features(self, x: np.ndarray) -> np.ndarray:
+        """Feature matrix (N, n_i + n_h) of standardised inputs x (N, n_x)."""
+        features = np.empty((x.shape[0], 1 + self.n_inputs + self.n_hidden))
+        features[:, : 1 + self.n_inputs] = bias_and_inputs(x)
+        for h, (w, name) in enumerate(zip(self.hidden_weights, self.hidden_activations, strict=True)):
+            m = w.shape[0]
+            features[:, 1 + self.n_inputs + h] = unit_values(w, name, features[:, :m])
+        return features
+
+    def forward(self, x: np.ndarray) -> np.ndarray:
+        """Standardised outputs (N, n_o) for standardised inputs (N, n_x)."""
+        return self.features(x) @ self.output_weights.T
+
+
+def unit_values(input_weights: np.ndarray, activation: str, features: np.ndarray) -> np.ndarray:
+    """Values g(w . feature) of one hidden unit over the rows of ``features`` (first len(w) columns)."""
+    kind, frequency = activation_code(activation)
+    nets = features[:, : input_weights.shape[0]] @ input_weights
+    return activate_array(kind, frequency, np.ascontiguousarray(nets))[0]
