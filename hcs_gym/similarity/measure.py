@@ -52,7 +52,8 @@ def sigma_from_log_likelihoods(per_symbol: np.ndarray) -> np.ndarray:
         raise ValueError(
             "per-symbol log-likelihoods hold NaN, or a sequence is impossible under its own model"
         )
-    exponent = 0.5 * (per_symbol + per_symbol.T - diagonal[:, None] - diagonal[None, :])
+    # (L_ij + L_ji) - (L_ii + L_jj): both sums commute in floating point, so sigma is exactly symmetric
+    exponent = 0.5 * ((per_symbol + per_symbol.T) - (diagonal[:, None] + diagonal[None, :]))
     return np.exp(exponent)
 
 

@@ -1,0 +1,179 @@
+"""``hcs-gym similarity``: the Table-3 matrix, the ceiling, model fidelity and driver classification.
+
+    hcs-gym similarity --recordings recordings/*-train-v0 --held-out recordings/*-test-v0 \\
+        [--models stan.npz tim=runs/tim.npz ...] [--roads N --road-seed S] [--out runs/similarity]
+
+``--recordings`` are each driver's reference (training) recordings, grouped by the driver named in the
+episodes; ``--held-out`` are other runs of the same drivers, classified against the references and
+compared with them (the ceiling). Each ``--models`` file is an HCS model (``hcs-gym train``), rolled
+out on the roads of its driver's held-out runs (else of its reference runs; ``--roads N --road-seed
+S``: N seeded random roads instead) and added to the matrix as "<driver>'s HCS model"; its driver is
+the one it was trained on, or ``DRIVER=MODEL``. The work itself is
+:func:`hcs_gym.similarity_study.run_study`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+HELP = "similarity matrix (Table 3) of drivers and HCS models, ceiling, and driver classification"
+DEFAULT_OUT = Path("runs/similarity")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--recordings",
+        type=Path,
+        nargs="+",
+        required=True,
+        metavar="PATH",
+        help="datasets of each driver's reference (training) runs",
+    )
+    parser.add_argument(
+        "--held-out",
+        type=Path,
+        nargs="+",
+        default=None,
+        metavar="PATH",
+        help="datasets of held-out runs of the same drivers: classified, and compared with the "
+        "references (the ceiling)",
+    )
+    parser.add_argument(
+        "--models",
+        nargs="+",
+        default=None,
+        metavar="[DRIVER=]MODEL",
+        help="HCS model files to roll out and compare (driver: the one the model was trained on)",
+    )
+    parser.add_argument(
+        "--roads",
+        type=int,
+        default=None,
+        metavar="N",
+        help="roll models out on N seeded random roads instead of their drivers' recorded roads",
+    )
+    parser.add_argument(
+        "--road-seed",
+        type=int,
+        default=0,
+        metavar="S",
+        help="with --roads: road k has seed S + k (default 0)",
+    )
+    parser.add_argument(
+        "--road-length", type=float, default=2000.0, metavar="M", help="with --roads: metres (default 2000)"
+    )
+    parser.add_argument(
+        "--pair",
+        nargs=2,
+        default=None,
+        metavar=("A", "B"),
+        help="the pair of drivers to also classify alone (default: the closest in aggregate statistics)",
+    )
+    parser.add_argument(
+        "--window",
+        type=float,
+        default=None,
+        metavar="S",
+        help="window of the Bayes classifier's aggregate statistics, s (default: the study's, 20)",
+    )
+    parser.add_argument(
+        "--codebook-size",
+        type=int,
+        default=None,
+        metavar="N",
+        help="LBG codewords (default: the study's 512; the article's Table 3 used 128)",
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, metavar="S", help="seed of the codebook and HMM starts (default 0)"
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=DEFAULT_OUT,
+        metavar="DIR",
+        help=f"output directory (default {DEFAULT_OUT})",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bars (model rollouts)")
+
+
+def model_driver(spec: str) -> tuple[str | None, Path]:
+    """``DRIVER=PATH`` -> (DRIVER, PATH); ``PATH`` -> (None, PATH)."""
+    driver, separator, path = spec.partition("=")
+    return (driver, Path(path)) if separator else (None, Path(spec))
+
+
+def load_models(specs: list[str]) -> dict[str, Any]:
+    """driver -> loaded HCS model; ValueError for an unreadable file, an unknown or ambiguous driver,
+    or two models of one driver."""
+    from agents.hcs import HCSAgent
+
+    models: dict[str, Any] = {}
+    for spec in specs:
+        driver, path = model_driver(spec)
+        agent = HCSAgent.load(path)
+        if driver is None:
+            drivers = list((agent.training_ or {}).get("drivers") or [])
+            if len(drivers) != 1:
+                raise ValueError(
+                    f"{path}: the model was trained on drivers {drivers}; name its driver as DRIVER={path}"
+                )
+            driver = str(drivers[0])
+        if driver in models:
+            raise ValueError(f"{path}: a second model of driver {driver!r}")
+        models[driver] = agent
+    return models
+
+
+def run(args: argparse.Namespace) -> int:
+    from hcs_gym.similarity_study import (
+        format_study,
+        load_driver_runs,
+        model_rollouts,
+        run_study,
+        save_study,
+        study_similarity,
+    )
+
+    try:
+        if args.roads is not None and not args.models:
+            raise ValueError("--roads chooses where --models are rolled out; give --models too")
+        references = load_driver_runs(args.recordings)
+        held_out = None if args.held_out is None else load_driver_runs(args.held_out)
+        rollouts = None
+        if args.models:
+            rollouts = model_rollouts(
+                load_models(args.models),
+                references,
+                held_out,
+                n_roads=args.roads,
+                road_seed=args.road_seed,
+                road_length_m=args.road_length,
+                progress=not args.quiet,
+            )
+        overrides = {"random_state": args.seed}
+        if args.codebook_size is not None:
+            overrides["codebook_size"] = args.codebook_size
+        options = {} if args.window is None else {"window_s": args.window}
+        result = run_study(
+            references,
+            held_out,
+            rollouts,
+            similarity=study_similarity(**overrides),
+            pair=args.pair,
+            **options,
+        )
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except ValueError as error:
+        print(f"hcs-gym similarity: error: {error}", file=sys.stderr)
+        return 2
+    print(format_study(result))
+    if not result.classifications:
+        print("\n(no --held-out recordings: nothing to classify, no ceiling)")
+    paths = save_study(result, args.out)
+    print(f"\nwrote {', '.join(str(p) for p in paths)}")
+    return 0
