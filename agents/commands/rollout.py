@@ -1,0 +1,94 @@
+"""``hcs-gym rollout``: drive a trained HCS model on seeded random roads; show it, record it."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+HELP = "drive an HCS model on seeded random roads (optionally in the window, optionally recorded)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("model", type=Path, metavar="MODEL", help="a model file written by hcs-gym train")
+    parser.add_argument(
+        "--road-seed", type=int, default=0, metavar="S", help="episode e drives random road S + e (default 0)"
+    )
+    parser.add_argument(
+        "--road-length", type=float, default=2000.0, metavar="M", help="metres (default 2000)"
+    )
+    parser.add_argument("--episodes", type=int, default=1, metavar="N", help="episodes (default 1)")
+    parser.add_argument("--render", action="store_true", help="show the drive in the window, in real time")
+    parser.add_argument(
+        "--record", type=Path, default=None, metavar="PATH", help="record the rollouts into this dataset"
+    )
+    existing = parser.add_mutually_exclusive_group()
+    existing.add_argument("--append", action="store_true", help="add episodes to an existing dataset")
+    existing.add_argument("--overwrite", action="store_true", help="replace an existing dataset")
+    parser.add_argument(
+        "--name", default=None, help="driver name in the recording (default: model file stem)"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    import gymnasium as gym
+
+    import hcs_gym
+    from agents.hcs import HCSAgent
+    from hcs_gym.env import DT_S
+    from hcs_gym.recording import DriverInfo, EpisodeRun, record
+    from hcs_gym.recording.recorder import random_road_options
+
+    env_kwargs = {"render_mode": "human"} if args.render else {}
+    runs: list[tuple[int, EpisodeRun]] = []
+    try:
+        if args.episodes < 1:
+            raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+        agent = HCSAgent.load(args.model)
+        if args.record is not None:
+            driver = DriverInfo(
+                args.name or args.model.stem,
+                "model",
+                {"model_file": str(args.model), "representation": agent.representation.to_dict()},
+            )
+            mode = "append" if args.append else "overwrite" if args.overwrite else "create"
+            record(
+                agent,
+                driver,
+                args.record,
+                n_episodes=args.episodes,
+                road_seed=args.road_seed,
+                road_length_m=args.road_length,
+                mode=mode,
+                env_kwargs=env_kwargs,
+                on_commit=lambda index, run: runs.append((index, run)),
+            )
+        else:
+            env = gym.make(hcs_gym.ENV_ID, **env_kwargs)
+            try:
+                for episode in range(args.episodes):
+                    seed = args.road_seed + episode
+                    run = EpisodeRun(env, agent, random_road_options(seed, args.road_length), reset_seed=seed)
+                    while not run.step():
+                        pass
+                    runs.append((episode, run))
+            finally:
+                env.close()
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except ValueError as error:
+        print(f"hcs-gym rollout: error: {error}", file=sys.stderr)
+        return 2
+    print(agent.describe())
+    print(f"{'episode':>7}  {'road':>6}  {'end':<10} {'distance m':>10} {'time s':>7} {'mean speed m/s':>14}")
+    for index, run in runs:
+        distance = float(run.infos[-1]["arc_length_m"])
+        seconds = run.n_steps * DT_S
+        print(
+            f"{index:>7}  {run.reset_seed:>6}  {run.end_reason or '-':<10} "
+            f"{distance:>10.1f} {seconds:>7.1f} {distance / max(seconds, 1e-9):>14.2f}"
+        )
+    if args.record is not None:
+        print(f"recorded → {args.record}")
+    return 0
