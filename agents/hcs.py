@@ -13,6 +13,16 @@ effect (steps 0 .. tau + delay - 2) the agent holds the command it started with,
 previous command (0 at reset) - as the scripted drivers do. Commands are clipped to the article's
 limits (eq. 30-31: |delta| <= 0.2 rad, -8000 <= P_f <= 4000 N).
 
+Steering deadband. A cascade network is a smooth map: a driver who holds his steering until a
+correction is worth making (steps of at least some size, none smaller) becomes a model that corrects
+continuously. With ``steer_deadband_rad`` > 0 the agent keeps the previous steering (the
+observation's u_{k-1}) unless the new command differs from it by more than the deadband, as such a
+driver does; ``"auto"`` reads the deadband off the training episodes (:func:`steer_deadband`: 0 for
+a continuous steerer, so nothing changes for one). Measured on the abrupt presets (README, "Fidelity
+benchmark"): it raises sigma(driver, own model) from 0.37 to 0.55 of the ceiling for oliver and
+from 0.59 to 0.83 for tim (training seed 0); tim's completion is unchanged, oliver's falls on two
+of three training seeds (100 / 85 / 80 % against 95 / 100 / 100 %).
+
 Closed-loop drift. A model that sees its own past commands can reach a low training error by
 learning u(k+1) ~ u(k) and ignoring the road; in closed loop it then drifts into states the driver
 never visited. Two remedies, usable together:
@@ -44,7 +54,14 @@ import numpy as np
 import hcs_gym
 from agents.cascade import CascadeRegressor, ModelFileError
 from agents.model_files import read_model_file, write_model_file
-from agents.policy_buffer import DecisionSchedule, DecisionState, open_loop_rms
+from agents.policy_buffer import (
+    DecisionSchedule,
+    DecisionState,
+    check_deadband_setting,
+    hold_small_steering,
+    open_loop_rms,
+)
+from hcs_gym.env import COMMAND_SLICE
 from hcs_gym.representation import EpisodeLike, InputRepresentation
 
 FORMAT_NAME = "hcs-gym/hcs-agent"
@@ -76,6 +93,53 @@ def load_episodes(sources: EpisodeSource | Iterable[EpisodeSource]) -> list[Epis
     return episodes
 
 
+def reaction_delay(episodes: EpisodeSource | Iterable[EpisodeSource]) -> int:
+    """A driver's control delay (steps) read off its recordings - the article's "determined
+    experimentally": the median over episodes of the first step whose command (the intended one of
+    a perturbed recording) differs from the reset's, i.e. how long the driver took to react once the
+    road appeared. For the scripted presets it is exactly their ``delay_steps`` (they hold the reset
+    command until their first perception has passed); for a person it is the first reaction time.
+    ValueError if no episode shows a change of command."""
+    lags = []
+    for episode in load_episodes(episodes):
+        intended = getattr(episode, "intended_commands", None)
+        commands = np.asarray(episode.commands if intended is None else intended)
+        reset = np.asarray(episode.observations)[0, COMMAND_SLICE]
+        changed = np.flatnonzero(np.any(commands != reset, axis=1))
+        if changed.size:
+            lags.append(int(changed[0]))
+    if not lags:
+        raise ValueError("no episode changes its command: the driver's reaction delay cannot be read")
+    return int(np.median(lags))
+
+
+HELD_SHARE = 0.1
+"""Share of steering changes that must be exactly zero before :func:`steer_deadband` reads one."""
+
+
+def steer_deadband(episodes: EpisodeSource | Iterable[EpisodeSource]) -> float:
+    """A driver's steering deadband (rad) read off its recordings: the 1st percentile of the non-zero
+    steering changes at the steps where the command changes (the driver's decisions; the intended
+    commands of a perturbed recording), when at least :data:`HELD_SHARE` of those decisions leave
+    the steering exactly unchanged - corrections below the deadband are not made, so the smallest
+    ones made mark it; else 0 (continuous steering). On the presets it reads 0.0120 rad for oliver
+    (true 0.012), 0.0061 for tim (true 0.006) and 0 for the others. ValueError without commands."""
+    changes = []
+    for episode in load_episodes(episodes):
+        intended = getattr(episode, "intended_commands", None)
+        commands = np.asarray(episode.commands if intended is None else intended, dtype=np.float64)
+        steps = np.diff(commands, axis=0)
+        deciding = np.any(steps != 0.0, axis=1)
+        changes.append(np.abs(steps[deciding, 0]))
+    steer = np.concatenate(changes) if changes else np.zeros(0)
+    if steer.size == 0:
+        raise ValueError("no episode changes its command: the driver's steering deadband cannot be read")
+    moved = steer[steer > 0.0]
+    if moved.size == 0 or np.mean(steer == 0.0) < HELD_SHARE:
+        return 0.0
+    return float(np.percentile(moved, 1))
+
+
 def _source_name(episode: EpisodeLike, position: int) -> str:
     source = getattr(episode, "source", None)
     index = getattr(episode, "index", position)
@@ -104,9 +168,12 @@ class HCSAgent:
     random_state : seed of every random choice in training.
     n_jobs : threads for NDEKF's candidate kernels (None: all cores).
     verbose : progress bar over hidden units while fitting.
+    steer_deadband_rad : steering changes up to this (rad) are not made (module docstring);
+        ``"auto"``: read off the training episodes by :func:`steer_deadband`.
 
     Attributes after fit/load: ``regressor_``, ``training_`` (a JSON-able summary: samples, episodes,
-    per-output training and validation e_RMS in physical units).
+    per-output training and validation e_RMS in physical units), ``steer_deadband_rad_`` (the
+    deadband in use, rad).
     """
 
     def __init__(
@@ -121,6 +188,7 @@ class HCSAgent:
         random_state: int | None = 0,
         n_jobs: int | None = None,
         verbose: bool = False,
+        steer_deadband_rad: float | str = 0.0,
     ) -> None:
         if not isinstance(representation, InputRepresentation):
             raise ValueError(
@@ -128,6 +196,7 @@ class HCSAgent:
             )
         if not isinstance(trainer, str):
             raise ValueError(f"trainer must be 'ndekf' or 'quickprop' (saved by name), got {trainer!r}")
+        self.steer_deadband_rad = check_deadband_setting(steer_deadband_rad, "HCSAgent")
         self.representation = representation
         self.max_hidden_units = max_hidden_units
         self.activations = activations
@@ -173,6 +242,9 @@ class HCSAgent:
         else:
             regressor.fit(X, y, val[0], val[1])
         self.regressor_ = regressor
+        self.steer_deadband_rad_ = (
+            steer_deadband(train) if self.steer_deadband_rad == "auto" else float(self.steer_deadband_rad)
+        )
         self.training_ = {
             "n_samples": int(X.shape[0]),
             "n_episodes": len(train),
@@ -183,6 +255,7 @@ class HCSAgent:
             "n_epochs": int(regressor.n_epochs_),
             "train_rms": self.open_loop_rms_of(X, y).tolist(),
             "validation_rms": None if val is None else self.open_loop_rms_of(*val).tolist(),
+            "steer_deadband_rad": self.steer_deadband_rad_,
         }
         return self
 
@@ -221,9 +294,10 @@ class HCSAgent:
         """
         del deterministic
         regressor = self._check_fitted()
-        return DecisionSchedule(self.representation).predict(
+        action, state = DecisionSchedule(self.representation).predict(
             regressor.predict, observation, state, episode_start
         )
+        return hold_small_steering(action, observation, getattr(self, "steer_deadband_rad_", 0.0)), state
 
     # -- persistence ------------------------------------------------------------------------------
     def save(self, path: str | os.PathLike[str]) -> Path:
@@ -239,6 +313,10 @@ class HCSAgent:
             "representation": self.representation.to_dict(),
             "params": {k: v for k, v in self.regressor_params().items() if k != "verbose"},
             "training": getattr(self, "training_", None),
+            "steer_deadband": {
+                "setting": self.steer_deadband_rad,
+                "rad": float(getattr(self, "steer_deadband_rad_", 0.0)),
+            },
         }
         return write_model_file(path, FORMAT_NAME, FORMAT_VERSION, header, {"cascade": network_bytes})
 
@@ -251,7 +329,9 @@ class HCSAgent:
             raise HCSModelFileError(f"{path}: damaged HCS model file (no 'cascade' entry)")
         try:
             representation = InputRepresentation.from_dict(header["representation"])
-            agent = cls(representation, **header["params"])
+            deadband = header.get("steer_deadband", {"setting": 0.0, "rad": 0.0})  # absent before it existed
+            agent = cls(representation, steer_deadband_rad=deadband["setting"], **header["params"])
+            agent.steer_deadband_rad_ = float(deadband["rad"])
         except (KeyError, TypeError, ValueError) as error:
             raise HCSModelFileError(f"{path}: damaged HCS model header ({error})") from error
         with tempfile.TemporaryDirectory() as scratch:
@@ -278,6 +358,7 @@ class HCSAgent:
         return (
             f"n_s={rep.n_s} n_c={rep.n_c} n_r={rep.n_r} tau={rep.tau} delay={rep.delay}: {rep.n_inputs} "
             f"inputs, {regressor.n_hidden_units_} hidden units ({regressor.n_weights_} weights)"
+            + (f", steering deadband {self.steer_deadband_rad_:.4g} rad" if self.steer_deadband_rad_ else "")
         )
 
     def __repr__(self) -> str:
@@ -289,4 +370,12 @@ def _driver(episode: EpisodeLike) -> str:
     return "unknown" if metadata is None else str(metadata.driver)
 
 
-__all__ = ["FORMAT_VERSION", "HCSAgent", "HCSModelFileError", "load_episodes", "training_set"]
+__all__ = [
+    "FORMAT_VERSION",
+    "HCSAgent",
+    "HCSModelFileError",
+    "load_episodes",
+    "reaction_delay",
+    "steer_deadband",
+    "training_set",
+]

@@ -122,3 +122,25 @@ def open_loop_rms(decide: Decide, X: np.ndarray, y: np.ndarray) -> np.ndarray:
     :meth:`DecisionSchedule.predict` applies them: the open-loop error the article's tables report."""
     predicted = np.clip(np.asarray(decide(X), dtype=np.float64), COMMAND_LOW, COMMAND_HIGH)
     return np.sqrt(np.mean((predicted - y) ** 2, axis=0))
+
+
+def check_deadband_setting(value: float | str, owner: str) -> float | str:
+    """``value`` if it is a valid ``steer_deadband_rad`` setting of ``owner`` ('auto' or a finite
+    number of radians >= 0), else ValueError naming both."""
+    if value != "auto" and not (
+        isinstance(value, int | float) and not isinstance(value, bool) and 0.0 <= value < np.inf
+    ):
+        raise ValueError(f"{owner} steer_deadband_rad must be 'auto' or a finite value >= 0, got {value!r}")
+    return value
+
+
+def hold_small_steering(action: np.ndarray, observation: np.ndarray, deadband_rad: float) -> np.ndarray:
+    """The steering deadband of a driver who corrects only when it is worth it (:mod:`agents.hcs`):
+    commands (2,) / (n, 2) whose steering differs from the observation's previous steering u_{k-1}
+    by at most ``deadband_rad`` keep that steering; a copy, or ``action`` itself when the deadband is 0."""
+    if deadband_rad <= 0.0:
+        return action
+    previous = np.asarray(observation, dtype=np.float32)[..., COMMAND_SLICE.start]
+    held = np.array(action, copy=True)
+    held[..., 0] = np.where(np.abs(held[..., 0] - previous) <= deadband_rad, previous, held[..., 0])
+    return held

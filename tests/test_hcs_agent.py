@@ -16,7 +16,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 import hcs_gym
 from agents.cli import main
-from agents.hcs import HCSAgent, HCSModelFileError
+from agents.hcs import HCSAgent, HCSModelFileError, steer_deadband
 from agents.hcs_dagger import dagger, expert_for, road_starts, shadowed_rollouts
 from agents.scripted import PRESETS, preset
 from hcs_gym.recording import DriverInfo, Perturbation, load, record
@@ -255,3 +255,64 @@ def test_bad_arguments(stan_model):
         HCSAgent({"n_s": 2})  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="no episodes"):
         HCSAgent(STAN_REPRESENTATION).fit([])
+
+
+def test_steer_deadband_is_read_off_the_shipped_recordings():
+    recordings = Path(__file__).resolve().parents[1] / "recordings"
+    for name, params in PRESETS.items():
+        read = steer_deadband([recordings / f"{name}-train-v0", recordings / f"{name}-perturbed-v0"])
+        if params.steer_deadband_rad == 0.0:
+            assert read == 0.0, name
+        else:  # the smallest corrections made lie just above the true deadband
+            assert params.steer_deadband_rad <= read <= 1.02 * params.steer_deadband_rad, name
+
+
+def test_the_deadband_keeps_the_previous_steering_for_small_corrections(stan_model, tmp_path):
+    """Fed the same observations, an agent with a deadband steers as the plain one unless that
+    differs from the observation's previous steering by at most the deadband, then it keeps the
+    previous one; P_f is untouched; a batch of two cars gives the same; it survives save/load."""
+    observations, plain, _ = _drive(stan_model, 7, 300.0)
+    previous = observations[:-1, 3]
+    change = np.abs(plain[:, 0] - previous)
+    deadband = float(np.median(change[change > 0]))  # half of the corrections are suppressed
+    agent = HCSAgent.load(stan_model.save(tmp_path / "m.npz"))
+    agent.steer_deadband_rad_ = deadband
+    reloaded = HCSAgent.load(agent.save(tmp_path / "banded.npz"))
+    assert reloaded.steer_deadband_rad_ == deadband
+    assert "steering deadband" in reloaded.describe()
+    banded, pair = [], []
+    single, batch = None, None
+    for obs in observations[:-1]:
+        action, single = reloaded.predict(obs, single)
+        banded.append(action)
+        actions, batch = reloaded.predict(np.stack([obs, obs]), batch)
+        pair.append(actions)
+    banded = np.array(banded)
+    small = change <= deadband
+    assert 0 < small.sum() < len(small)
+    np.testing.assert_array_equal(banded[:, 0], np.where(small, previous, plain[:, 0]))
+    np.testing.assert_array_equal(banded[:, 1], plain[:, 1])
+    np.testing.assert_array_equal(np.array(pair)[:, 1], banded)
+
+
+def test_auto_deadband_is_fitted_from_the_training_episodes(stan_recordings):
+    agent = HCSAgent(STAN_REPRESENTATION, max_hidden_units=0, steer_deadband_rad="auto").fit(stan_recordings)
+    assert agent.steer_deadband_rad_ == steer_deadband(stan_recordings) == 0.0  # stan steers continuously
+    with pytest.raises(ValueError, match="steer_deadband_rad"):
+        HCSAgent(STAN_REPRESENTATION, steer_deadband_rad=-0.1)
+    with pytest.raises(ValueError, match="steer_deadband_rad"):
+        HCSAgent(STAN_REPRESENTATION, steer_deadband_rad="big")
+
+
+def test_train_command_sets_the_deadband(stan_recordings, tmp_path, capsys):
+    args = ["--recordings", str(stan_recordings), "--hidden", "0", "--quiet", "--tau", "2", "--delay", "7"]
+    for setting, read in (("auto", 0.0), ("0.003", 0.003)):
+        model = tmp_path / f"{setting}.npz"
+        assert main(["train", *args, "--steer-deadband", setting, "--out", str(model)]) == 0
+        agent = HCSAgent.load(model)
+        assert agent.steer_deadband_rad == (setting if setting == "auto" else read)
+        assert agent.steer_deadband_rad_ == read
+    with pytest.raises(SystemExit):
+        main(["train", *args, "--steer-deadband", "big", "--out", str(tmp_path / "x.npz")])
+    assert main(["train", *args, "--steer-deadband", "-1", "--out", str(tmp_path / "x.npz")]) == 2
+    assert "steer_deadband_rad" in capsys.readouterr().err

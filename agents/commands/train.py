@@ -53,10 +53,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="scripted drivers only: N rounds of expert relabelling of model-visited states",
     )
     parser.add_argument(
+        "--steer-deadband",
+        type=deadband_argument,
+        default=0.0,
+        metavar="RAD|auto",
+        help="steering changes up to RAD are not made; 'auto': read off the recordings (default 0)",
+    )
+    parser.add_argument(
         "--seed", type=int, default=0, metavar="S", help="random_state of training (default 0)"
     )
     parser.add_argument("--out", type=Path, required=True, metavar="MODEL", help="model file to write (.npz)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def deadband_argument(text: str) -> float | str:
+    """``auto`` or a number of radians (HCSAgent's ``steer_deadband_rad``; it checks the value)."""
+    if text == "auto":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected 'auto' or radians, got {text!r}") from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -75,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
             patience=args.patience or None,
             random_state=args.seed,
             verbose=not args.quiet,
+            steer_deadband_rad=args.steer_deadband,
         )
         episodes = load_episodes(args.recordings)
         validation = None if args.validation is None else load_episodes(args.validation)

@@ -1,0 +1,125 @@
+"""``hcs-gym compare``: scripted drivers, their HCS and BC models, PPO and SAC on the same unseen roads."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+HELP = "compare scripted drivers, their HCS and BC models and RL baselines: one table, the thesis, plots"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--budget", default="full", help="tiny (a quick check) or full (the README run; default)"
+    )
+    parser.add_argument(
+        "--out", type=Path, default=Path("runs/compare"), help="output directory (runs/compare)"
+    )
+    parser.add_argument(
+        "--presets", nargs="+", default=None, metavar="NAME", help="scripted drivers compared (default: all)"
+    )
+    parser.add_argument(
+        "--roads",
+        type=int,
+        default=None,
+        metavar="N",
+        help="unseen roads of the criteria (budget's: 20; sigma uses the held-out recordings' roads)",
+    )
+    parser.add_argument("--road-seed", type=int, default=5000, metavar="S", help="first road seed (5000)")
+    parser.add_argument(
+        "--road-length", type=float, default=None, metavar="M", help="road length, m (budget's: 2000)"
+    )
+    parser.add_argument(
+        "--seeds", type=int, nargs="+", default=[0], metavar="S", help="noise / training seeds (default 0)"
+    )
+    parser.add_argument(
+        "--rl-algos", nargs="*", default=["ppo", "sac"], metavar="ALGO", help="RL baselines (ppo sac; td3)"
+    )
+    parser.add_argument(
+        "--timesteps", type=int, default=None, metavar="N", help="RL samples per algorithm (budget's)"
+    )
+    parser.add_argument(
+        "--hcs-models", nargs="+", default=[], metavar="[DRIVER=]MODEL", help="HCS models to use, not train"
+    )
+    parser.add_argument(
+        "--bc-models", nargs="+", default=[], metavar="[DRIVER=]MODEL", help="BC models to use, not train"
+    )
+    for algo in ("ppo", "sac", "td3"):
+        parser.add_argument(
+            f"--{algo}",
+            nargs="+",
+            default=[],
+            metavar="DIR",
+            help=f"{algo.upper()} policy directories to use",
+        )
+    parser.add_argument(
+        "--recordings-dir", type=Path, default=None, metavar="DIR", help="where <preset>-train/test-v0 live"
+    )
+    parser.add_argument("--retrain", action="store_true", help="train again even if the cache holds models")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def command_line(args: argparse.Namespace) -> str:
+    """The command that reproduces ``args`` (every option spelled out, ``--quiet`` left out)."""
+    words = ["hcs-gym", "compare", "--budget", args.budget, "--out", str(args.out)]
+    if args.presets:
+        words += ["--presets", *args.presets]
+    for option, value in (("--roads", args.roads), ("--road-length", args.road_length)):
+        if value is not None:
+            words += [option, f"{value:g}"]
+    words += [
+        "--road-seed",
+        str(args.road_seed),
+        "--seeds",
+        *map(str, args.seeds),
+        "--rl-algos",
+        *args.rl_algos,
+    ]
+    if args.timesteps is not None:
+        words += ["--timesteps", str(args.timesteps)]
+    for option in ("hcs_models", "bc_models", "ppo", "sac", "td3"):
+        if getattr(args, option):
+            words += ["--" + option.replace("_", "-"), *map(str, getattr(args, option))]
+    if args.recordings_dir is not None:
+        words += ["--recordings-dir", str(args.recordings_dir)]
+    if args.retrain:
+        words.append("--retrain")
+    return shlex.join(words)
+
+
+def run(args: argparse.Namespace) -> int:
+    from agents.compare import compare
+    from agents.compare.run import RECORDINGS_DIR
+    from agents.scripted import PRESETS
+
+    rl_models = {algo: getattr(args, algo) for algo in ("ppo", "sac", "td3") if getattr(args, algo)}
+    try:
+        result = compare(
+            args.presets or list(PRESETS),
+            budget=args.budget,
+            out_dir=args.out,
+            n_roads=args.roads,
+            road_seed=args.road_seed,
+            road_length_m=args.road_length,
+            seeds=args.seeds,
+            rl_algos=args.rl_algos,
+            timesteps=args.timesteps,
+            hcs_models=args.hcs_models,
+            bc_models=args.bc_models,
+            rl_models=rl_models,
+            recordings_dir=args.recordings_dir or RECORDINGS_DIR,
+            retrain=args.retrain,
+            progress=not args.quiet,
+            command=command_line(args),
+        )
+    except KeyboardInterrupt:
+        print("interrupted (models trained so far are cached under the output directory)", file=sys.stderr)
+        return 130
+    except ValueError as error:
+        print(f"hcs-gym compare: error: {error}", file=sys.stderr)
+        return 2
+    print(result.format())
+    print(f"\n→ {args.out}: " + ", ".join(path.name for path in result.files))
+    return 0

@@ -1,0 +1,100 @@
+"""How a scripted preset's imitation models are made: its demonstrations and its input representation.
+
+These are the HCS engineer's documented settings (README, "The HCS agent and evaluation":
+"Closed-loop drift and the remedy" and "Representation per driver"; ``benchmarks/hcs_agent.py``),
+used for the HCS model and, unchanged, for the BC model of the same driver:
+
+* demonstrations: the preset (motor-noise seed 1, as the shipped training sets) recorded on the
+  random roads 100, 101, ... with held command pulses injected (DART; 0.01 rad / 800 N, held 1 s,
+  on half the windows), the driver's intended command stored as the training target;
+* representation: n_s = n_c = 2, all 15 road points, tau = 1 (a decision every step), delay = the
+  preset's known control delay ``delay_steps`` (which :func:`agents.hcs.reaction_delay` recovers
+  exactly from each preset's shipped recordings);
+* the HCS model (:func:`preset_agent`): at most :data:`HIDDEN_UNITS` hidden units, and the
+  steering deadband read off its demonstrations (``steer_deadband_rad="auto"``,
+  :func:`agents.hcs.steer_deadband`: 0 for the smooth presets, ~0.012 rad for oliver, ~0.006 for
+  tim) - it brings the abrupt drivers' models much closer to them in sigma (oliver 0.37 -> 0.55,
+  tim 0.59 -> 0.83 of the ceiling), free for tim, at some cost in oliver's completion over training
+  seeds (README, "Fidelity benchmark").
+
+:func:`shipped_demonstrations` names the shipped datasets the same models train on without recording
+anything (``hcs-gym demo``, ``benchmarks/hcs_fidelity.py``): the preset's clean training runs (roads
+100-102) and its perturbed run from rest (road 103, the same pulses) - ``recordings/make_recordings.py``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from agents.hcs import HCSAgent
+from agents.scripted import PRESETS, preset
+from hcs_gym.recording import DatasetError, DriverInfo, Perturbation, load, record
+from hcs_gym.representation import InputRepresentation
+
+DEMONSTRATION_PERTURBATION = Perturbation(
+    steer_std_rad=0.01, force_std_n=800.0, hold_steps=50, active_fraction=0.5
+)
+"""The pulses injected into the applied command of the demonstrations."""
+DEMONSTRATION_ROAD_SEED = 100
+"""First random road of the demonstrations (the shipped training sets' roads)."""
+DEMONSTRATION_NOISE_SEED = 1
+"""Motor-noise seed of the preset that records them."""
+SHIPPED_RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
+"""The shipped datasets (``recordings/make_recordings.py``)."""
+HIDDEN_UNITS = 10
+"""Hidden units of a preset's HCS model (at most; README, "Representation per driver")."""
+
+
+def check_preset(name: str) -> str:
+    """``name`` if it is a scripted preset, else ValueError listing them."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown scripted driver {name!r}; presets: {list(PRESETS)}")
+    return name
+
+
+def preset_representation(name: str) -> InputRepresentation:
+    """The input representation of ``name``'s models (module docstring)."""
+    return InputRepresentation(n_s=2, n_c=2, n_r=15, tau=1, delay=PRESETS[check_preset(name)].delay_steps)
+
+
+def preset_agent(
+    name: str, random_state: int = 0, representation: InputRepresentation | None = None, **overrides: Any
+) -> HCSAgent:
+    """An unfitted HCS model of preset ``name`` (module docstring): its representation (or
+    ``representation``), :data:`HIDDEN_UNITS` hidden units at most, the steering deadband read off
+    its training data; ``overrides`` are further :class:`~agents.hcs.HCSAgent` keyword arguments."""
+    representation = preset_representation(name) if representation is None else representation
+    settings: dict[str, Any] = {"max_hidden_units": HIDDEN_UNITS, "steer_deadband_rad": "auto", **overrides}
+    return HCSAgent(representation, random_state=random_state, **settings)
+
+
+def shipped_demonstrations(name: str) -> list[Path]:
+    """The shipped datasets preset ``name``'s models train on (module docstring)."""
+    return [SHIPPED_RECORDINGS / f"{check_preset(name)}-{split}-v0" for split in ("train", "perturbed")]
+
+
+def demonstrations(
+    name: str, out: str | Path, n_episodes: int, road_length_m: float, progress: bool = True
+) -> Path:
+    """The perturbed demonstrations of preset ``name`` in the dataset ``out``: reused when ``out``
+    already holds ``n_episodes`` readable episodes, else (re)recorded."""
+    out = Path(out)
+    if out.exists():
+        try:
+            if len(load(out)) == n_episodes:
+                return out
+        except DatasetError:
+            pass  # an interrupted or foreign dataset: record it again
+    driver = preset(check_preset(name), seed=DEMONSTRATION_NOISE_SEED)
+    return record(
+        driver,
+        DriverInfo.of(driver, name, "scripted"),
+        out,
+        n_episodes=n_episodes,
+        road_seed=DEMONSTRATION_ROAD_SEED,
+        road_length_m=road_length_m,
+        mode="overwrite" if out.exists() else "create",
+        perturbation=DEMONSTRATION_PERTURBATION,
+        progress=progress,
+    )
