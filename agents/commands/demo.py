@@ -1,134 +1,233 @@
-"""``hcs-gym demo``: the scripted lane-keeping driver on a generated road, as a picture."""
+"""``hcs-gym demo`` (``make demo``): the article end to end on the shipped recordings.
+
+1. **Models** - an HCS model (cascade network, NDEKF) of a smooth and of a discontinuous driver
+   (default stan and oliver) is trained on its shipped demonstrations by the one recipe of
+   :mod:`agents.compare.recipes` (``recordings/<driver>-train-v0`` + ``-perturbed-v0``; n_s = n_c = 2,
+   tau = 1, delay = the driver's control delay, 10 hidden units at most, the steering deadband read
+   off the recordings); the held-out open-loop e_RMS is printed, the models are saved under
+   ``models/`` (``hcs-gym rollout`` drives them).
+2. **Rollouts** - each model drives the three unseen test roads (200-202) from the held-out
+   recordings' start.
+3. **Table 3** - :func:`hcs_gym.similarity_study.run_study`: sigma between every driver's
+   recordings, its held-out recordings and the models' rollouts; the fidelity table (ceiling, own
+   model, closest other model); the classification of the 15 held-out runs by sigma beside the
+   Bayes classifiers on aggregate statistics.
+4. **Skill criteria** - :func:`hcs_gym.evaluation.evaluate` of each driver (the preset with the test
+   recordings' motor-noise seed 2) and of each model on the test roads: means over the three roads.
+5. **Fig. 5** - recorded against model commands (steering, P_f) on the same test road from the same
+   start, driver left and model right: ``<driver>_commands.png``.
+6. **Fig. 9** - each model's stability map: s-curves of radii ``--radii`` entered at ``--speeds``
+   (:func:`hcs_gym.evaluation.stability_profile`): ``<driver>_model_stability.png``.
+
+Issue 2's lane-keeping picture is no longer part of the demo: the recorded drivers' traces of Fig. 5
+show the same (a scripted driver's commands on a generated road), and ``hcs-gym replay`` draws any
+recording. Everything goes under ``--out`` (default runs/demo), each file's path is printed.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
+import itertools
+import sys
+import time
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-HELP = "drive the scripted lane-keeping controller over a generated road (headless) and plot the run"
+HELP = "the article end to end: train HCS models, Table 3, skill criteria, Fig. 5 traces, Fig. 9 maps"
+
+DEFAULT_DRIVERS = ("stan", "oliver")
+DEFAULT_RADII_M = (10.0, 20.0, 40.0, 80.0, 160.0)
+DEFAULT_SPEEDS_MPS = (10.0, 20.0, 30.0, 40.0)
+TEST_NOISE_SEED = 2
+"""Motor-noise seed of the shipped test recordings (``recordings/make_recordings.py``)."""
+CRITERIA_SHOWN = (
+    ("completed", "completed"),
+    ("avg speed m/s", "average_speed_mps"),
+    ("energy kJ/km", "energy_kJ_per_km"),
+    ("RMS offset m", "rms_offset_m"),
+    ("max |a_lat| m/s^2", "max_abs_lat_accel_mps2"),
+    ("max |a_lon| m/s^2", "max_abs_lon_accel_mps2"),
+    ("tight-turn speed m/s", "tight_mean_speed_mps"),
+    ("RMS steer rad", "rms_steer_rad"),
+    ("RMS steer rate rad/s", "rms_steer_rate_radps"),
+    ("RMS force N", "rms_force_N"),
+    ("steer jumps", "steer_jumps"),
+    ("force jumps", "force_jumps"),
+)
+"""(column title, :data:`hcs_gym.evaluation.CRITERIA` name) of the printed skill-criteria table."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seed", type=int, default=0, help="reset seed: picks the random road (default 0)")
     parser.add_argument(
-        "--road",
-        default="random",
-        help="'random' (a seeded 2 km road), 's-curve', or a highway-env env id such as racetrack-v1",
+        "--drivers", nargs="+", default=list(DEFAULT_DRIVERS), help="presets to model (default stan oliver)"
     )
-    parser.add_argument("--cruise-speed", type=float, default=22.0, help="the driver's cruise speed, m/s")
+    parser.add_argument(
+        "--hidden", type=int, default=None, help="hidden units at most (default: the recipe's)"
+    )
+    parser.add_argument("--train-seed", type=int, default=0, help="random_state of training (default 0)")
+    parser.add_argument(
+        "--radii", type=float, nargs="+", default=list(DEFAULT_RADII_M), help="s-curve radii, m"
+    )
+    parser.add_argument(
+        "--speeds", type=float, nargs="+", default=list(DEFAULT_SPEEDS_MPS), help="s-curve start speeds, m/s"
+    )
+    parser.add_argument("--trace-seconds", type=float, default=60.0, help="length of the Fig. 5 traces, s")
     parser.add_argument("--out", type=Path, default=Path("runs/demo"), help="output directory (runs/demo)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
-def drive(road: Any, seed: int, cruise_speed_mps: float) -> dict[str, Any]:
-    """One episode of LaneKeepingDriver; the traces the plot needs and the episode's metadata."""
-    import gymnasium as gym
-    import numpy as np
+def train_models(
+    drivers: Sequence[str], hidden: int | None, seed: int, out: Path, progress: bool
+) -> tuple[dict[str, Any], list[Path]]:
+    """driver -> its fitted HCS model (the recipe), each saved as ``out/models/<driver>.npz``; prints
+    the fit time, network size and held-out open-loop e_RMS."""
+    from agents.compare.recipes import SHIPPED_RECORDINGS, preset_agent, shipped_demonstrations
 
-    import hcs_gym
-    from agents.scripted import LaneKeepingDriver
-
-    env = gym.make(hcs_gym.ENV_ID, road=road)
-    driver = LaneKeepingDriver(cruise_speed_mps=cruise_speed_mps)
-    obs, info = env.reset(seed=seed)
-    poses, speeds, offsets, commands, infos = [info["pose"]], [info["speed_mps"]], [0.0], [], []
-    while True:
-        action, _ = driver.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        commands.append(action)
-        poses.append(info["pose"])
-        speeds.append(info["speed_mps"])
-        offsets.append(info["lateral_offset_m"])
-        infos.append(info)
-        if terminated or truncated:
-            break
-    result = {
-        "road": env.unwrapped.road,
-        "metadata": env.unwrapped.episode_metadata,
-        "poses": np.array(poses),
-        "speeds": np.array(speeds),
-        "offsets": np.array(offsets),
-        "commands": np.array(commands),
-        "final": info,
-        "max_lat_accel": max(abs(i["lat_accel_mps2"]) for i in infos),
-    }
-    env.close()
-    return result
+    models, paths = {}, []
+    (out / "models").mkdir(parents=True, exist_ok=True)
+    for driver in drivers:
+        agent = preset_agent(
+            driver,
+            random_state=seed,
+            verbose=progress,
+            **({} if hidden is None else {"max_hidden_units": hidden}),
+        )
+        start = time.perf_counter()
+        agent.fit(shipped_demonstrations(driver))
+        fit_s = time.perf_counter() - start
+        rms = agent.open_loop_rms(SHIPPED_RECORDINGS / f"{driver}-test-v0")
+        print(
+            f"{driver}'s HCS model: {agent.describe()}; fit {fit_s:.1f} s; held-out open-loop e_RMS "
+            f"{rms[0] * 1e3:.2f} mrad, {rms[1]:.0f} N"
+        )
+        models[driver] = agent
+        paths.append(agent.save(out / "models" / f"{driver}.npz"))
+    return models, paths
 
 
-def plot(run: dict[str, Any], path: Path) -> None:
-    """Top-down road with the driven path coloured by speed, and speed / steering / force traces."""
+def skill_table(drivers: Sequence[str], models: Mapping[str, Any], roads: Sequence[Any]) -> Any:
+    """One row per driver and per model: completion and the means of :data:`CRITERIA_SHOWN` over
+    ``roads`` (a :class:`hcs_gym.evaluation.Table`)."""
+    from agents.scripted import preset
+    from hcs_gym.evaluation import Table, evaluate
+    from hcs_gym.similarity_study import model_label
+
+    policies = {d: preset(d, seed=TEST_NOISE_SEED) for d in drivers}
+    policies.update({model_label(d): m for d, m in models.items()})
+    rows = []
+    for name, policy in policies.items():
+        table = evaluate(policy, list(roads), n_jobs=1, progress=False)
+        rows.append({"policy": name, **{title: table.statistic(c, "mean") for title, c in CRITERIA_SHOWN}})
+    return Table.from_rows(rows)
+
+
+def plot_commands(recorded: Any, model: Any, seconds: float, path: Path) -> Path:
+    """Fig. 5: steering and P_f over the first ``seconds`` of a recorded run (left) and of the model's
+    run on the same road from the same start (right); shared axes per row."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
-    from matplotlib.collections import LineCollection
 
     from hcs_gym.env import DT_S
 
-    road = run["road"]
-    s = np.linspace(0.0, road.length_m, max(200, int(road.length_m)))
-    median = road.point_at(s)
-    heading = road.heading_at(s)
-    normal = np.column_stack([-np.sin(heading), np.cos(heading)]) * (0.5 * road.width_m)
-    fig = plt.figure(figsize=(14, 7), layout="constrained")
-    grid = fig.add_gridspec(3, 2, width_ratios=(1.3, 1.0))
-    top = fig.add_subplot(grid[:, 0])
-    for side in (normal, -normal):
-        top.plot(*(median + side).T, color="0.35", lw=0.8)
-    top.plot(*median.T, color="0.6", lw=0.6, ls="--", label="median")
-    xy = run["poses"][:, :2]
-    segments = np.stack([xy[:-1], xy[1:]], axis=1)
-    path_line = LineCollection(segments, array=run["speeds"][1:], cmap="viridis", lw=2.0)
-    top.add_collection(path_line)
-    fig.colorbar(path_line, ax=top, label="speed (m/s)", shrink=0.7)
-    top.plot(*xy[0], "go", label="start")
-    top.plot(*xy[-1], "rs", label=f"end: {run['final']['end_reason']}")
-    top.set_aspect("equal")
-    top.set_xlabel("x (m)")
-    top.set_ylabel("y (m)")
-    top.set_title(f"{road!r}")
-    top.legend(loc="best", fontsize=8)
-    t = np.arange(len(run["speeds"])) * DT_S
-    traces = (
-        (t, run["speeds"], "speed (m/s)"),
-        (t[1:], run["commands"][:, 0], "steering delta (rad)"),
-        (t[1:], run["commands"][:, 1] / 1000.0, "force P_f (kN)"),
-    )
-    for row, (x, y, label) in enumerate(traces):
-        ax = fig.add_subplot(grid[row, 1])
-        ax.plot(x, y, lw=0.8)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-        if row == 2:
-            ax.set_xlabel("time (s)")
-    fig.suptitle("hcs-gym demo: LaneKeepingDriver on HCSDriving-v0")
+    fig, axes = plt.subplots(2, 2, figsize=(11, 5), sharex=True, sharey="row", layout="constrained")
+    for column, (run, who) in enumerate(((recorded, recorded.driver), (model, model.source))):
+        commands = run.commands[: round(seconds / DT_S)]
+        t = np.arange(len(commands)) * DT_S
+        axes[0, column].plot(t, commands[:, 0], lw=0.8, color="tab:blue")
+        axes[1, column].plot(t, commands[:, 1] / 1000.0, lw=0.8, color="tab:red")
+        axes[0, column].set_title(who)
+        axes[1, column].set_xlabel("time (s)")
+        for ax in axes[:, column]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("steering delta (rad)")
+    axes[1, 0].set_ylabel("force P_f (kN)")
+    fig.suptitle(f"recorded vs model commands on the unseen road {recorded.road}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
+    return path
+
+
+def stability_maps(
+    models: Mapping[str, Any], radii: Sequence[float], speeds: Sequence[float], out: Path, progress: bool
+) -> list[Path]:
+    """Fig. 9: each model's s-curve success map as ``out/<driver>_model_stability.png``; prints the grid."""
+    from hcs_gym.evaluation import stability_profile
+
+    paths = []
+    for driver, model in models.items():
+        path = out / f"{driver}_model_stability.png"
+        profile = stability_profile(
+            model, radii, speeds, png_path=path, title=f"stability: {driver}'s HCS model", progress=progress
+        )
+        print(
+            f"\n{driver}'s HCS model, s-curves: {profile.success.sum()} of {profile.success.size} completed"
+        )
+        print(profile.to_markdown())
+        paths.append(path)
+    return paths
+
+
+def check_arguments(args: argparse.Namespace) -> list[str]:
+    """The drivers, after checking every argument before any work; ValueError naming the bad one."""
+    from agents.compare.recipes import check_preset
+
+    drivers = [check_preset(d) for d in args.drivers]
+    if len(set(drivers)) != len(drivers):
+        raise ValueError(f"--drivers lists a driver twice: {drivers}")
+    if args.hidden is not None and args.hidden < 0:
+        raise ValueError(f"--hidden must be >= 0, got {args.hidden}")
+    if not args.trace_seconds > 0.0:
+        raise ValueError(f"--trace-seconds must be > 0, got {args.trace_seconds}")
+    for name, grid in (("--radii", args.radii), ("--speeds", args.speeds)):
+        if any(b <= a for a, b in itertools.pairwise(grid)) or min(grid) < 0.0:
+            raise ValueError(f"{name} must be non-negative and strictly increasing, got {grid}")
+    return drivers
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
+    from agents.compare.recipes import SHIPPED_RECORDINGS
+    from agents.scripted import PRESETS
+    from hcs_gym.similarity_study import format_study, load_driver_runs, model_rollouts, run_study, save_study
 
-    from hcs_gym.env import DT_S
-
-    road: Any = {"generator": "s_curve", "radius_m": 60.0} if args.road == "s-curve" else args.road
-    result = drive(road, args.seed, args.cruise_speed)
+    start = time.perf_counter()
+    try:
+        drivers = check_arguments(args)
+    except ValueError as error:
+        print(f"hcs-gym demo: error: {error}", file=sys.stderr)
+        return 2
     out: Path = args.out
-    picture = out / "demo.png"
-    plot(result, picture)
-    metadata_path = out / "episode.json"
-    metadata_path.write_text(json.dumps(result["metadata"], indent=1))
-    final = result["final"]
-    steps = len(result["commands"])
-    print(f"road: {result['road']!r} (reset seed {args.seed})")
-    print(f"episode: {final['end_reason']} after {steps} steps = {steps * DT_S:.1f} s, "
-          f"{final['arc_length_m']:.0f} of {final['road_length_m']:.0f} m")  # fmt: skip
-    print(f"speed: mean {np.mean(result['speeds']):.1f} m/s, max {np.max(result['speeds']):.1f} m/s; "
-          f"max |lateral offset| {np.max(np.abs(result['offsets'])):.2f} m; max |lateral acceleration| "
-          f"{result['max_lat_accel']:.2f} m/s^2; energy {final['energy_J'] / 1e6:.2f} MJ")  # fmt: skip
-    print(f"saved {picture} and {metadata_path}")
+    progress = not args.quiet
+    references = load_driver_runs([SHIPPED_RECORDINGS / f"{d}-train-v0" for d in PRESETS])
+    held_out = load_driver_runs([SHIPPED_RECORDINGS / f"{d}-test-v0" for d in PRESETS])
+    print(f"== 1. HCS models of {', '.join(drivers)} (shipped demonstrations)")
+    models, paths = train_models(drivers, args.hidden, args.train_seed, out, progress)
+    print("\n== 2. model rollouts on the unseen test roads 200-202")
+    rollouts = model_rollouts(models, references, held_out, progress=progress)
+    print("\n== 3. similarity (Table 3), fidelity and driver classification")
+    result = run_study(references, held_out, rollouts)
+    print(format_study(result))
+    paths += save_study(result, out / "similarity")
+    print("\n== 4. skill criteria on the unseen test roads (means over 3 roads)")
+    roads = [dict(run.road_spec) for run in held_out[drivers[0]]]
+    criteria = skill_table(drivers, models, roads)
+    print(criteria.to_markdown(digits=4))
+    paths.append(criteria.to_csv(out / "skill_criteria.csv"))
+    print("\n== 5. Fig. 5: recorded vs model commands")
+    for driver in drivers:
+        paths.append(
+            plot_commands(
+                held_out[driver][0], rollouts[driver][0], args.trace_seconds, out / f"{driver}_commands.png"
+            )
+        )
+    print("\n== 6. Fig. 9: stability maps of the models")
+    paths += stability_maps(models, args.radii, args.speeds, out, progress)
+    print("\nwrote:")
+    for path in paths:
+        print(f"  {path}")
+    print(f"demo done in {time.perf_counter() - start:.0f} s")
     return 0
