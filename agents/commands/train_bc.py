@@ -6,32 +6,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from agents.commands.train import deadband_argument  # the HCS command's option, shared
+from agents.commands.train import add_representation_arguments, add_training_arguments, fit_and_save
 
 HELP = "train a behaviour-cloning MLP on recordings (the HCS agent's representation and targets)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--recordings", type=Path, nargs="+", required=True, metavar="PATH", help="dataset directories"
+    add_representation_arguments(
+        parser, "held-out datasets for early stopping (default: a blocked split of the training samples)"
     )
-    parser.add_argument(
-        "--validation",
-        type=Path,
-        nargs="+",
-        default=None,
-        metavar="PATH",
-        help="held-out datasets for early stopping (default: a blocked split of the training samples)",
-    )
-    parser.add_argument("--n-s", type=int, default=2, metavar="N", help="state samples, eq. (32) (default 2)")
-    parser.add_argument(
-        "--n-c", type=int, default=2, metavar="N", help="command samples, eq. (33) (default 2)"
-    )
-    parser.add_argument("--n-r", type=int, default=15, metavar="N", help="road points, eq. (34) (default 15)")
-    parser.add_argument(
-        "--tau", type=int, default=1, metavar="STEPS", help="granularity, eq. (11) (default 1)"
-    )
-    parser.add_argument("--delay", type=int, default=0, metavar="STEPS", help="control delay (default 0)")
     size = parser.add_mutually_exclusive_group()
     size.add_argument(
         "--match-hidden-units",
@@ -56,32 +39,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="stop after N epochs without a better validation loss",
     )
-    parser.add_argument(
-        "--dagger-rounds",
-        type=int,
-        default=0,
-        metavar="N",
-        help="scripted drivers only: N rounds of expert relabelling of model-visited states",
-    )
-    parser.add_argument(
-        "--steer-deadband",
-        type=deadband_argument,
-        default=None,
-        metavar="RAD|auto",
-        help="steering changes up to RAD are not made; 'auto': read off the recordings "
-        "(default 0, with --match-model that model's setting)",
-    )
-    parser.add_argument(
-        "--seed", type=int, default=0, metavar="S", help="random_state of training (default 0)"
-    )
-    parser.add_argument("--out", type=Path, required=True, metavar="MODEL", help="model file to write (.npz)")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_training_arguments(parser, None, "default 0, with --match-model that model's setting")
 
 
 def run(args: argparse.Namespace) -> int:
     from agents.bc import BCAgent
-    from agents.hcs import HCSAgent, load_episodes
-    from agents.hcs_dagger import dagger, expert_for
+    from agents.hcs import HCSAgent
     from hcs_gym.representation import InputRepresentation
 
     try:
@@ -107,15 +70,7 @@ def run(args: argparse.Namespace) -> int:
                 depth=args.depth,
                 **params,
             )
-        if args.dagger_rounds < 0:
-            raise ValueError(f"--dagger-rounds must be >= 0, got {args.dagger_rounds}")
-        episodes = load_episodes(args.recordings)
-        validation = None if args.validation is None else load_episodes(args.validation)
-        if args.dagger_rounds:
-            dagger(agent, expert_for(episodes), episodes, args.dagger_rounds, validation)
-        else:
-            agent.fit(episodes, validation)
-        agent.save(args.out)
+        fit_and_save(agent, args)
     except ValueError as error:
         print(f"hcs-gym train-bc: error: {error}", file=sys.stderr)
         return 2
