@@ -58,13 +58,9 @@ import hcs_gym
 from agents.cascade import ModelFileError, n_weights
 from agents.cascade.mlp import mlp_n_params
 from agents.cascade.scaling import Standardizer
-from agents.hcs import EpisodeSource, load_episodes, steer_deadband, training_set
+from agents.hcs import EpisodeSource, RepresentationPolicy, load_episodes, steer_deadband, training_set
 from agents.policy_buffer import (
-    DecisionSchedule,
-    DecisionState,
     check_deadband_setting,
-    hold_small_steering,
-    open_loop_rms,
 )
 from hcs_gym.env import DT_S
 from hcs_gym.representation import InputRepresentation
@@ -145,7 +141,7 @@ def blocked_validation_mask(
     return np.isin(block_ids, chosen)
 
 
-class BCAgent:
+class BCAgent(RepresentationPolicy):
     """Behaviour cloning on an input representation (module docstring); SB3-style ``predict``.
 
     Parameters
@@ -417,37 +413,6 @@ class BCAgent:
         with torch.no_grad():
             scaled = network(torch.from_numpy(self.input_scaler_.transform(X))).numpy()
         return self.output_scaler_.inverse(scaled)
-
-    def open_loop_rms_of(self, X: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Per-output e_RMS (rad, N) on samples (X, y), commands clipped as applied."""
-        return open_loop_rms(self.predict_commands, X, y)
-
-    def open_loop_rms(self, episodes: EpisodeSource | Iterable[EpisodeSource]) -> np.ndarray:
-        """Open-loop e_RMS (delta rad, P_f N) on recorded episodes: the network fed the recorded inputs,
-        compared with the recorded (intended) targets."""
-        return self.open_loop_rms_of(*training_set(self.representation, load_episodes(episodes)))
-
-    # -- driving ----------------------------------------------------------------------------------
-    def initial_state(self, n_cars: int) -> DecisionState:
-        """Fresh memory for ``n_cars`` cars (each starts an episode at its next observation)."""
-        return DecisionSchedule(self.representation).initial_state(n_cars)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: DecisionState | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, DecisionState]:
-        """SB3-style: observation (35,) -> command (2,) or (n, 35) -> (n, 2) float32, and the new state
-        (:meth:`agents.policy_buffer.DecisionSchedule.predict`). ``deterministic`` is accepted for
-        SB3 compatibility (the network is deterministic)."""
-        del deterministic
-        self._check_fitted()
-        action, state = DecisionSchedule(self.representation).predict(
-            self.predict_commands, observation, state, episode_start
-        )
-        return hold_small_steering(action, observation, self.steer_deadband_rad_), state
 
     # -- persistence ------------------------------------------------------------------------------
     def save(self, path: str | os.PathLike[str]) -> Path:

@@ -156,7 +156,57 @@ def training_set(
     return np.concatenate([x for x, _ in pairs]), np.concatenate([y for _, y in pairs])
 
 
-class HCSAgent:
+class RepresentationPolicy:
+    """What an imitation model on an :class:`InputRepresentation` does once it can map input vectors
+    to commands (``predict_commands``, in subclasses): its open-loop e_RMS on recordings and SB3-style
+    driving with the representation's running buffer and the steering deadband
+    (``steer_deadband_rad_``). Shared by :class:`HCSAgent` and :class:`agents.bc.BCAgent`."""
+
+    representation: InputRepresentation
+
+    def predict_commands(self, X: np.ndarray) -> np.ndarray:
+        """The network's commands (m, 2) [delta_rad, P_f_N] for input vectors X (m, n_inputs)."""
+        raise NotImplementedError
+
+    def _check_fitted(self) -> Any:
+        """The fitted network; ValueError naming the class when it is not fitted."""
+        raise NotImplementedError
+
+    def open_loop_rms_of(self, X: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Per-output e_RMS (rad, N) of the network on samples (X, y), commands clipped as applied."""
+        return open_loop_rms(self.predict_commands, X, y)
+
+    def open_loop_rms(self, episodes: EpisodeSource | Iterable[EpisodeSource]) -> np.ndarray:
+        """Open-loop e_RMS (delta rad, P_f N) on recorded episodes: the network fed the recorded
+        inputs, compared with the recorded (intended) targets."""
+        return self.open_loop_rms_of(*training_set(self.representation, load_episodes(episodes)))
+
+    def initial_state(self, n_cars: int) -> DecisionState:
+        """Fresh memory for ``n_cars`` cars (each starts an episode at its next observation)."""
+        return DecisionSchedule(self.representation).initial_state(n_cars)
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: DecisionState | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, DecisionState]:
+        """SB3-style: observation (35,) -> command (2,) or (n, 35) -> (n, 2) float32, and the new state
+        (:meth:`agents.policy_buffer.DecisionSchedule.predict`: history buffer and pending decisions).
+
+        ``state`` None starts every car's episode; ``episode_start`` (n,) restarts the cars marked
+        True. ``deterministic`` is accepted for SB3 compatibility (the network is deterministic).
+        """
+        del deterministic
+        self._check_fitted()
+        action, state = DecisionSchedule(self.representation).predict(
+            self.predict_commands, observation, state, episode_start
+        )
+        return hold_small_steering(action, observation, getattr(self, "steer_deadband_rad_", 0.0)), state
+
+
+class HCSAgent(RepresentationPolicy):
     """Representation + cascade network; fit on recordings, drive through SB3's ``predict``.
 
     Parameters
@@ -265,39 +315,9 @@ class HCSAgent:
             raise ValueError("this HCSAgent is not fitted: call fit or HCSAgent.load first")
         return regressor
 
-    def open_loop_rms_of(self, X: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Per-output e_RMS (rad, N) of the network on samples (X, y), commands clipped as applied."""
-        return open_loop_rms(self._check_fitted().predict, X, y)
-
-    def open_loop_rms(self, episodes: EpisodeSource | Iterable[EpisodeSource]) -> np.ndarray:
-        """Open-loop e_RMS (delta rad, P_f N) on recorded episodes: the network fed the recorded
-        inputs, compared with the recorded (intended) targets."""
-        return self.open_loop_rms_of(*training_set(self.representation, load_episodes(episodes)))
-
-    # -- driving ----------------------------------------------------------------------------------
-    def initial_state(self, n_cars: int) -> DecisionState:
-        """Fresh memory for ``n_cars`` cars (each starts an episode at its next observation)."""
-        return DecisionSchedule(self.representation).initial_state(n_cars)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: DecisionState | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, DecisionState]:
-        """SB3-style: observation (35,) -> command (2,) or (n, 35) -> (n, 2) float32, and the new state
-        (:meth:`agents.policy_buffer.DecisionSchedule.predict`: history buffer and pending decisions).
-
-        ``state`` None starts every car's episode; ``episode_start`` (n,) restarts the cars marked
-        True. ``deterministic`` is accepted for SB3 compatibility (the network is deterministic).
-        """
-        del deterministic
-        regressor = self._check_fitted()
-        action, state = DecisionSchedule(self.representation).predict(
-            regressor.predict, observation, state, episode_start
-        )
-        return hold_small_steering(action, observation, getattr(self, "steer_deadband_rad_", 0.0)), state
+    def predict_commands(self, X: np.ndarray) -> np.ndarray:
+        """The network's commands (m, 2) [delta_rad, P_f_N] for input vectors X (m, n_inputs), unclipped."""
+        return self._check_fitted().predict(X)
 
     # -- persistence ------------------------------------------------------------------------------
     def save(self, path: str | os.PathLike[str]) -> Path:
@@ -374,6 +394,7 @@ __all__ = [
     "FORMAT_VERSION",
     "HCSAgent",
     "HCSModelFileError",
+    "RepresentationPolicy",
     "load_episodes",
     "reaction_delay",
     "steer_deadband",
