@@ -3,7 +3,8 @@
 For every preset of :mod:`agents.scripted` (its true delay d known):
 
 1. record perturbed demonstrations on the training roads of the shipped datasets (random roads
-   100-102, 2 km, motor-noise seed 1; ``Perturbation`` below: the driver's intended command is the
+   100-102, 2 km, motor-noise seed 1; the pulses of
+   :data:`agents.compare.recipes.DEMONSTRATION_PERTURBATION`: the driver's intended command is the
    target, the perturbed applied command an input - the drift remedy of :mod:`agents.hcs`);
 2. train an HCS model, ``InputRepresentation(n_s=2, n_c=2, n_r=15, tau=1, delay=d)``, 10 hidden
    units at most, once per ``--train-seeds`` seed; the fit is timed;
@@ -32,34 +33,16 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.compare.recipes import DEMONSTRATION_PERTURBATION, demonstrations, preset_representation
 from agents.hcs import HCSAgent
 from agents.scripted import PRESETS, preset
 from hcs_gym.evaluation import evaluate
-from hcs_gym.recording import DriverInfo, Perturbation, load, record
-from hcs_gym.representation import InputRepresentation
+from hcs_gym.recording import DriverInfo, load, record
 from hcs_gym.similarity import StochasticSimilarity
 
 RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
-PERTURBATION = Perturbation(steer_std_rad=0.01, force_std_n=800.0, hold_steps=50, active_fraction=0.5)
-TRAIN_ROADS, NOISE_SEED, N_EPISODES = 100, 1, 3
-
-
-def representation_for(name: str) -> InputRepresentation:
-    """The representation used per driver: 2 state and 2 command samples, every step, its delay."""
-    return InputRepresentation(n_s=2, n_c=2, n_r=15, tau=1, delay=PRESETS[name].delay_steps)
-
-
-def perturbed_demonstrations(name: str, directory: Path) -> Path:
-    driver = preset(name, seed=NOISE_SEED)
-    return record(
-        driver,
-        DriverInfo.of(driver, name, "scripted"),
-        directory / f"{name}-perturbed",
-        n_episodes=N_EPISODES,
-        road_seed=TRAIN_ROADS,
-        perturbation=PERTURBATION,
-        progress=False,
-    )
+N_EPISODES = 3
+"""Perturbed 2 km demonstrations recorded per preset (the recipe's pulses, roads 100-102)."""
 
 
 def model_sigma(agent: HCSAgent, reference: StochasticSimilarity, directory: Path) -> float:
@@ -116,13 +99,17 @@ def main() -> int:
                 f"{driver_completion:>9.0%} {driver_speed:>9.2f} {driver_speed:>10.2f} {1.0:>11.3f} "
                 f"{ceiling:>6.3f} {ceiling:>7.3f}"
             )
-            sources = {"perturbed": perturbed_demonstrations(name, Path(scratch))}
+            sources = {
+                "perturbed": demonstrations(
+                    name, Path(scratch) / f"{name}-perturbed", N_EPISODES, 2000.0, False
+                )
+            }
             if args.drift:
                 sources["unperturbed"] = RECORDINGS / f"{name}-train-v0"
             for label, source in sources.items():
                 for seed in args.train_seeds if label == "perturbed" else args.train_seeds[:1]:
                     agent = HCSAgent(
-                        representation_for(name), max_hidden_units=args.hidden, random_state=seed
+                        preset_representation(name), max_hidden_units=args.hidden, random_state=seed
                     )
                     start = time.perf_counter()
                     agent.fit(source)
@@ -142,7 +129,8 @@ def main() -> int:
     print()
     print(
         f"HCS models: {args.roads} unseen 2 km roads (seeds {args.road_seed}..), perturbed demonstrations "
-        f"{PERTURBATION}, load average {load_average:.1f} on {os.cpu_count()} cores at the start"
+        f"{DEMONSTRATION_PERTURBATION}, load average {load_average:.1f} on {os.cpu_count()} cores "
+        "at the start"
     )
     print("\n".join(lines))
     _plot(bars, args.out)
