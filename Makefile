@@ -20,12 +20,12 @@ demo: $(STAMP)
 	$(BIN)/hcs-gym demo
 
 test: $(STAMP)
-	$(BIN)/ruff check hcs_gym agents tests benchmarks recordings
+	$(BIN)/ruff check hcs_gym agents tests benchmarks experiments recordings
 	$(BIN)/python -m pytest -n 2 -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check hcs_gym agents tests benchmarks recordings
-	$(BIN)/ruff format --check hcs_gym agents tests benchmarks recordings
+	$(BIN)/ruff check hcs_gym agents tests benchmarks experiments recordings
+	$(BIN)/ruff format --check hcs_gym agents tests benchmarks experiments recordings
 
 bench: $(STAMP)
 	for script in benchmarks/*.py; do $(BIN)/python $$script || exit 1; done

@@ -19,7 +19,7 @@ style), so that tests and input selection can check that they are recovered from
 
 Parameters are our choices (the article characterises its drivers only qualitatively, by average
 speed - 56 vs 72 mph - and by the history lengths their models needed); each preset completes every
-one of 200 generated 2 km roads (``benchmarks/driver_presets.py`` measures 40).
+one of 200 generated 2 km roads (``experiments/driver_presets.py`` measures 40).
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ timed), episode ends and resets inside the timed loop and rendering off:
 * Pendulum-v1 and racetrack-v1 through ``gym.make``.
 
 Each configuration runs ``--repeats`` times for at least ``--seconds``; the best run counts (the
-machine is shared). Targets (issue 2): single-env steps/s >= Pendulum-v1's in the same run, and
+machine is shared). Targets: single-env steps/s >= Pendulum-v1's in the same run, and
 >= 5,000,000 car-steps/s at N = 4096.
 
     .venv/bin/python benchmarks/env_throughput.py [--seconds 2] [--repeats 3]

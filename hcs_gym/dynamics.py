@@ -3,8 +3,8 @@
 The article (Experiment section, eq. 27-31) names the car's state - yaw rate ``theta_dot``, lateral
 velocity ``v_xi`` and longitudinal velocity ``v_eta`` - and its inputs - the longitudinal force on the
 front tyres ``P_f`` in [-8000, 4000] N and the steering angle ``delta`` in [-0.2, 0.2] rad - and cites
-Hatwal & Mikulcik (1986) for the model without printing it. We use the single-track model of
-DESIGN.md ("Vehicle model"), in the body frame (xi to the left, eta forward):
+Hatwal & Mikulcik (1986) for the model without printing it. We use the nonlinear single-track model
+below, in the body frame (xi to the left, eta forward):
 
     m (dv_eta/dt - v_xi r) = F_x cos(delta) - F_yf sin(delta) - F_drag - F_roll
     m (dv_xi/dt + v_eta r) = F_x sin(delta) + F_yf cos(delta) + F_yr
@@ -90,7 +90,7 @@ class VehicleParams:
     """Every parameter of the car, SI units, each with its source.
 
     Canale, Fagiano, Ferrara & Vecchio, "Vehicle yaw control via second-order sliding-mode
-    technique", Control Engineering Practice 15 (2007) - the passenger-car set DESIGN.md adopts:
+    technique", Control Engineering Practice 15 (2007) - the passenger-car set used here:
     ``mass_kg``, ``yaw_inertia_kgm2``, ``cg_to_front_m``, ``cg_to_rear_m``,
     ``cornering_stiffness_front_npr``, ``cornering_stiffness_rear_npr``, ``friction_coefficient``,
     ``drag_area_m2`` (C_d A = 0.4 x 1.9 m^2), ``rolling_coefficient``.

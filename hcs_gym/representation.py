@@ -10,7 +10,7 @@ points ``x(1..n_r), y(1..n_r)``; ``n_inputs = 3 n_s + 2 n_c + 2 n_r``. ``n_s`` a
 samples with the current one included (eq. 35 counts them so; the article's index ``k - n_s`` in
 (32) would make n_s + 1).
 
-Indices (DESIGN.md, "Units, spaces and indices"). Observation o_k of HCSDriving-v0 holds x_k and
+Indices (the env docstring, :mod:`hcs_gym.env`). Observation o_k of HCSDriving-v0 holds x_k and
 u_{k-1}, the command that produced x_k: the article's "current command" u[k] is our u_{k-1}, so
 the article's u[j] is our u_{j-1} and its output u[(k+1) tau + delay] is our command
 

@@ -3,7 +3,7 @@
 A :class:`Road` is a start pose (x_m, y_m, psi_rad) and a list of segments ``(length_m,
 curvature_per_m)`` (curvature 0 = straight, > 0 = turning left); it is parameterised by the arc length
 ``s`` of its median, from 0 at the start to ``length_m`` at the end. Before the start and past the end
-the median continues straight along the first / final heading (DESIGN.md: preview points past the
+the median continues straight along the first / final heading (so preview points past the
 road's end lie on that straight).
 
 The compiled kernels read a road as a *segment table*: one row per piece (columns ``T_*``), a

@@ -10,7 +10,7 @@ For every preset of :mod:`agents.scripted`:
   driver (the other side of the ceiling), the 5 drivers x 3 roads classification set, and the roads
   the HCS models are rolled out on and compared with their drivers;
 * ``recordings/<preset>-perturbed-v0``: 1 perturbed episode on the 2 km road of seed 103, started
-  from rest, motor-noise seed 1 - the drift remedy of :mod:`agents.hcs` (DART): seeded held pulses
+  from rest, motor-noise seed 1 - the drift remedy of :mod:`agents.imitation.hcs` (DART): seeded held pulses
   (:data:`agents.compare.recipes.DEMONSTRATION_PERTURBATION`: 0.01 rad / 800 N held 1 s on half the
   windows, the agent's best setting) are added to the applied command and the driver's intended
   command is stored beside it (``episode.intended_commands``), so training pairs teach recoveries;

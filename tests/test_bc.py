@@ -12,18 +12,18 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from agents.bc import (
+from agents.cascade.mlp import mlp_n_params
+from agents.cli import main
+from agents.imitation.bc import (
     BCAgent,
     BCModelFileError,
     blocked_validation_mask,
     cascade_weights,
     matched_hidden_layers,
 )
-from agents.cascade.mlp import mlp_n_params
-from agents.cli import main
-from agents.hcs import HCSAgent, load_episodes, steer_deadband, training_set
-from agents.hcs_dagger import dagger, expert_for
-from agents.policy_buffer import COMMAND_HIGH, COMMAND_LOW
+from agents.imitation.dagger import dagger, expert_for
+from agents.imitation.hcs import HCSAgent, load_episodes, steer_deadband, training_set
+from agents.imitation.policy import COMMAND_HIGH, COMMAND_LOW
 from agents.scripted import PRESETS, preset
 from hcs_gym.recording import DriverInfo, Perturbation, record
 from hcs_gym.representation import InputRepresentation

@@ -10,7 +10,7 @@ import pytest
 
 from agents.cli import main
 from agents.commands.demo import CRITERIA_SHOWN
-from agents.hcs import HCSAgent
+from agents.imitation.hcs import HCSAgent
 from agents.scripted import PRESETS
 from hcs_gym.evaluation import Table
 from hcs_gym.similarity_study import held_out_label, model_label

@@ -154,7 +154,7 @@ def test_no_nan_over_100k_random_action_steps() -> None:
 
 
 def _single_track_rhs(_t: float, y: np.ndarray, delta: float, force: float) -> list[float]:
-    """DESIGN.md's equations written out independently (dynamic regime, no power limit active)."""
+    """The single-track equations written out independently (dynamic regime, no power limit active)."""
     _, _, psi, v_xi, v_eta, r = y
     lf, lr, m = P.cg_to_front_m, P.cg_to_rear_m, P.mass_kg
     a_f = delta - math.atan2(v_xi + lf * r, v_eta)

@@ -16,8 +16,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 import hcs_gym
 from agents.cli import main
-from agents.hcs import HCSAgent, HCSModelFileError, steer_deadband
-from agents.hcs_dagger import dagger, expert_for, road_starts, shadowed_rollouts
+from agents.imitation.dagger import dagger, expert_for, road_starts, shadowed_rollouts
+from agents.imitation.hcs import HCSAgent, HCSModelFileError, steer_deadband
 from agents.scripted import PRESETS, preset
 from hcs_gym.recording import DriverInfo, Perturbation, load, record
 from hcs_gym.recording.recorder import random_road_options
@@ -34,7 +34,7 @@ STAN_REPRESENTATION = InputRepresentation(
 
 @pytest.fixture(scope="module")
 def stan_recordings(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Perturbed demonstrations of 'stan' on three 1 km roads (the drift remedy of agents.hcs)."""
+    """Perturbed demonstrations of 'stan' on three 1 km roads (the drift remedy of agents.imitation.hcs)."""
     driver = preset("stan", seed=1)
     path = tmp_path_factory.mktemp("rec") / "stan-perturbed"
     record(

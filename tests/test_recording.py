@@ -53,7 +53,7 @@ def test_record_then_load_gives_identical_arrays(tmp_path):
         assert np.array_equal(episode.poses, np.array([info["pose"] for info in run.infos]))
         assert np.array_equal(episode.rewards, np.array(run.rewards))
         assert np.array_equal(episode.infos["lat_accel_mps2"], [info["lat_accel_mps2"] for info in run.infos])
-        # the named arrays of interfaces.md
+        # the named arrays of hcs_gym.recording.load
         T = run.n_steps
         assert episode.states.shape == (T, 3) and episode.commands.shape == (T, 2)
         assert episode.observations.shape == (T + 1, 35) and episode.poses.shape == (T + 1, 3)

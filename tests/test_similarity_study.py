@@ -285,7 +285,7 @@ def test_cli_prints_and_writes_matrix_report_and_pictures(tmp_path, capsys):
 
 
 def test_cli_rolls_out_hcs_models_on_seeded_roads(tmp_path, capsys):
-    from agents.hcs import HCSAgent
+    from agents.imitation.hcs import HCSAgent
     from hcs_gym.representation import InputRepresentation
 
     episodes = load(RECORDINGS / "stan-train-v0", episodes=[0])

@@ -10,7 +10,7 @@ with respect to that unit's net input, and xi the n_o output errors (target - ou
     w_i  += (psi_i^T A xi) phi_i                                    (2)
     P_i  -= (psi_i^T A psi_i) phi_i phi_i^T ;  P_i += eta I          (5)
 
-(the article prints xi where the unit input zeta is meant in (3)-(5); see DESIGN.md). The unit
+(the article prints xi where the unit input zeta is meant in (3)-(5)). The unit
 matrix in (4) is the measurement-noise covariance R = I, so the scale of the targets sets the step
 size; :class:`agents.cascade.regressor.CascadeRegressor` standardises targets for this reason.
 

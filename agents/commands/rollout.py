@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     import gymnasium as gym
 
     import hcs_gym
-    from agents.hcs import HCSAgent
+    from agents.imitation.hcs import HCSAgent
     from hcs_gym.env import DT_S
     from hcs_gym.recording import DriverInfo, EpisodeRun, record
     from hcs_gym.recording.recorder import random_road_options

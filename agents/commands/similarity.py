@@ -108,7 +108,7 @@ def model_driver(spec: str) -> tuple[str | None, Path]:
 def load_models(specs: list[str]) -> dict[str, Any]:
     """driver -> loaded HCS model; ValueError for an unreadable file, an unknown or ambiguous driver,
     or two models of one driver."""
-    from agents.hcs import HCSAgent
+    from agents.imitation.hcs import HCSAgent
 
     models: dict[str, Any] = {}
     for spec in specs:

@@ -1,4 +1,4 @@
-"""``hcs-gym train-bc``: fit a behaviour-cloning MLP (:class:`agents.bc.BCAgent`) on recordings."""
+"""``hcs-gym train-bc``: fit a behaviour-cloning MLP (:class:`agents.imitation.bc.BCAgent`) on recordings."""
 
 from __future__ import annotations
 
@@ -43,8 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agents.bc import BCAgent
-    from agents.hcs import HCSAgent
+    from agents.imitation.bc import BCAgent
+    from agents.imitation.hcs import HCSAgent
     from hcs_gym.representation import InputRepresentation
 
     try:

@@ -4,10 +4,10 @@ Two budgets (:data:`BUDGETS`):
 
 * ``"full"`` - the README run: each preset's HCS model by the per-preset recipe
   (:mod:`agents.compare.recipes`: its representation and hidden units, trained on its shipped
-  demonstrations - the models ``hcs-gym demo`` and ``benchmarks/hcs_fidelity.py`` train), its BC
-  model on the same data sized to match, PPO and SAC with ``benchmarks/rl_baselines.py``'s budgets
-  (1.2 M and 300 k samples: about 2.5 and 5 minutes of training on 2 cores) and the RL engineer's
-  tuned settings; criteria on 20 unseen 2 km roads and the evaluation README's s-curve grid (radii
+  demonstrations - the models ``hcs-gym demo`` and ``experiments/hcs_fidelity.py`` train), its BC
+  model on the same data sized to match, PPO and SAC with ``experiments/rl_baselines.py``'s budgets
+  (1.2 M and 300 k samples: about 2.5 and 5 minutes of training on 2 cores) and the RL baselines'
+  tuned settings (:data:`agents.rl.DEFAULTS`); criteria on 20 unseen 2 km roads and the evaluation README's s-curve grid (radii
   10-160 m x start speeds 10-40 m/s); sigma on the roads of the held-out recordings
   (:mod:`agents.compare.scoring`).
 * ``"tiny"`` - every step exercised in well under two minutes (the test's): one short perturbed

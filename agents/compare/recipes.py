@@ -1,24 +1,24 @@
 """How a scripted preset's imitation models are made: its demonstrations and its input representation.
 
-These are the HCS engineer's documented settings (README, "The HCS agent and evaluation":
-"Closed-loop drift and the remedy" and "Representation per driver"; ``benchmarks/hcs_agent.py``),
+These are the documented settings (docs, "The HCS agent and evaluation": "Closed-loop drift and the
+remedy" and "Representation per driver"; ``experiments/hcs_agent.py``),
 used for the HCS model and, unchanged, for the BC model of the same driver:
 
 * demonstrations: the preset (motor-noise seed 1, as the shipped training sets) recorded on the
   random roads 100, 101, ... with held command pulses injected (DART; 0.01 rad / 800 N, held 1 s,
   on half the windows), the driver's intended command stored as the training target;
 * representation: n_s = n_c = 2, all 15 road points, tau = 1 (a decision every step), delay = the
-  preset's known control delay ``delay_steps`` (which :func:`agents.hcs.reaction_delay` recovers
+  preset's known control delay ``delay_steps`` (which :func:`agents.imitation.hcs.reaction_delay` recovers
   exactly from each preset's shipped recordings);
 * the HCS model (:func:`preset_agent`): at most :data:`HIDDEN_UNITS` hidden units, and the
   steering deadband read off its demonstrations (``steer_deadband_rad="auto"``,
-  :func:`agents.hcs.steer_deadband`: 0 for the smooth presets, ~0.012 rad for oliver, ~0.006 for
+  :func:`agents.imitation.hcs.steer_deadband`: 0 for the smooth presets, ~0.012 rad for oliver, ~0.006 for
   tim) - it brings the abrupt drivers' models much closer to them in sigma (oliver 0.37 -> 0.55,
   tim 0.59 -> 0.83 of the ceiling), free for tim, at some cost in oliver's completion over training
   seeds (README, "Fidelity benchmark").
 
 :func:`shipped_demonstrations` names the shipped datasets the same models train on without recording
-anything (``hcs-gym demo``, ``benchmarks/hcs_fidelity.py``): the preset's clean training runs (roads
+anything (``hcs-gym demo``, ``experiments/hcs_fidelity.py``): the preset's clean training runs (roads
 100-102) and its perturbed run from rest (road 103, the same pulses) - ``recordings/make_recordings.py``.
 """
 
@@ -27,7 +27,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from agents.hcs import HCSAgent
+from agents.imitation.hcs import HCSAgent
 from agents.scripted import PRESETS, preset
 from hcs_gym.recording import DatasetError, DriverInfo, Perturbation, load, record
 from hcs_gym.representation import InputRepresentation
@@ -63,7 +63,7 @@ def preset_agent(
 ) -> HCSAgent:
     """An unfitted HCS model of preset ``name`` (module docstring): its representation (or
     ``representation``), :data:`HIDDEN_UNITS` hidden units at most, the steering deadband read off
-    its training data; ``overrides`` are further :class:`~agents.hcs.HCSAgent` keyword arguments."""
+    its training data; ``overrides`` are further :class:`~agents.imitation.hcs.HCSAgent` keyword arguments."""
     representation = preset_representation(name) if representation is None else representation
     settings: dict[str, Any] = {"max_hidden_units": HIDDEN_UNITS, "steer_deadband_rad": "auto", **overrides}
     return HCSAgent(representation, random_state=random_state, **settings)

@@ -5,7 +5,7 @@
 ``sigma_<driver>`` for every human reference; ``stability_completed`` (share of s-curve cells
 completed); ``train_wall_s``, ``samples``, ``experience_s``; ``origin``.
 
-The article's thesis (issue 7): *the HCS models' sigma to their own human is higher than every RL
+The article's thesis: *the HCS models' sigma to their own human is higher than every RL
 and BC baseline's*. :func:`thesis_verdicts` checks it per driver against every BC model (of any
 driver) and every RL policy, with seeds: it **holds for every seed** when the lowest sigma of the
 driver's HCS models is above the highest of any baseline, **holds on the seed means** when only the

@@ -29,10 +29,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from agents.bc import BCAgent
 from agents.compare.budget import Budget
 from agents.compare.recipes import check_preset, demonstrations, preset_agent, shipped_demonstrations
-from agents.hcs import HCSAgent
+from agents.imitation.bc import BCAgent
+from agents.imitation.hcs import HCSAgent
 from agents.scripted import preset
 from hcs_gym.env import DT_S
 

@@ -1,7 +1,7 @@
 """:func:`compare`: every policy on the same unseen roads, one table, the thesis check, pictures.
 
-Policies: each scripted preset (the "humans"), its HCS model (:class:`agents.hcs.HCSAgent`) and its
-BC model (:class:`agents.bc.BCAgent`, same representation and demonstrations, sized to the HCS
+Policies: each scripted preset (the "humans"), its HCS model (:class:`agents.imitation.hcs.HCSAgent`) and its
+BC model (:class:`agents.imitation.bc.BCAgent`, same representation and demonstrations, sized to the HCS
 network), and the RL baselines (:func:`agents.rl.train_rl`) - one row per seed. Every argument and
 every given model is checked, and the human references are loaded, before anything is trained.
 """

@@ -1,6 +1,6 @@
 """Observation (and reward) normalisation of the RL baselines, saved without pickle.
 
-Every training run wraps its :class:`~agents.sb3_vec_env.HCSVecEnv` in SB3's ``VecNormalize``, in one
+Every training run wraps its :class:`~agents.rl.vec_env.HCSVecEnv` in SB3's ``VecNormalize``, in one
 of three modes (``normalize_obs``):
 
 * ``"fixed"``: constant physical scales (:func:`physical_scales`; frozen ``VecNormalize``

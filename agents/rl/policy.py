@@ -1,6 +1,6 @@
 """A trained SB3 model as a policy of this project: raw observations in, physical actions out.
 
-:class:`RLPolicy` wraps an SB3 model trained on :class:`~agents.sb3_vec_env.HCSVecEnv` (actions
+:class:`RLPolicy` wraps an SB3 model trained on :class:`~agents.rl.vec_env.HCSVecEnv` (actions
 rescaled to [-1, 1], observations normalised, decisions every ``action_repeat`` physics steps) and
 undoes all of it, so it drives the plain 50 Hz ``HCSDriving-v0`` like any other SB3-style policy:
 ``predict(observation (35,) or (n, 35) in physical units, state, episode_start, deterministic)`` ->
@@ -30,7 +30,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 import hcs_gym
 from agents.rl.normalization import NormalizationState
 from agents.rl.settings import check_algorithm, check_positive_int
-from agents.sb3_vec_env import ACTION_HIGH, ACTION_LOW, rescaled_action_space
+from agents.rl.vec_env import ACTION_HIGH, ACTION_LOW, rescaled_action_space
 from hcs_gym.env import OBS_SIZE, action_space
 
 POLICY_FILE = "policy.json"

@@ -1,6 +1,6 @@
 """The RL algorithms :func:`agents.rl.train_rl` offers and their tuned default settings.
 
-The defaults are the settings ``benchmarks/rl_baselines.py`` tuned so that each algorithm completes
+The defaults are the settings ``experiments/rl_baselines.py`` tuned so that each algorithm completes
 >= 90 % of unseen generated 2 km roads within 10 minutes of wall time on 2 cores (see the README's
 "RL baselines" section for the measured curves). Everything here is plain data; nothing imports torch.
 """
@@ -22,7 +22,7 @@ Normalization = Literal["fixed", "running", "none"]
 class AlgoSettings:
     """Everything that configures one algorithm's training, besides budget and seed.
 
-    * ``n_envs``: cars simulated in parallel (one :class:`~agents.sb3_vec_env.HCSVecEnv`);
+    * ``n_envs``: cars simulated in parallel (one :class:`~agents.rl.vec_env.HCSVecEnv`);
     * ``action_repeat``: physics steps (of 0.02 s) per decision; the saved policy holds its action
       that long when it drives the plain 50 Hz env;
     * ``normalize_obs``: ``"fixed"`` (the physical scales of :mod:`agents.rl.normalization`),

@@ -1,6 +1,6 @@
 """``train_rl``: PPO, SAC or TD3 (stable-baselines3) on HCSDriving-v0, with held-out checks and checkpoints.
 
-The pipeline: N cars of one :class:`~agents.sb3_vec_env.HCSVecEnv` (actions rescaled to [-1, 1],
+The pipeline: N cars of one :class:`~agents.rl.vec_env.HCSVecEnv` (actions rescaled to [-1, 1],
 ``action_repeat`` physics steps per decision, same-step autoreset) -> ``VecMonitor`` (episode
 returns/lengths for SB3's logs) -> ``VecNormalize`` (``"fixed"`` physical scales, ``"running"``
 statistics or ``"none"``, see :mod:`agents.rl.normalization`) -> the SB3 algorithm with an MLP policy
@@ -54,7 +54,7 @@ from agents.rl.settings import (
     check_normalization,
     check_positive_int,
 )
-from agents.sb3_vec_env import HCSVecEnv
+from agents.rl.vec_env import HCSVecEnv
 from hcs_gym.road import Road
 from hcs_gym.simulation import EnvConfig
 

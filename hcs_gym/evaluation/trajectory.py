@@ -8,7 +8,7 @@ positive tractive energy ("fuel"), and the curvature of the median at the car's 
 
 Its ``end_reason`` is the env's (``road_end``, ``off_road``, ``spin_out``, ``time_limit``) or
 :data:`INVALID_ACTION` when the policy returned a NaN/inf command: the episode then stops at the
-last valid state, recorded as a failed episode rather than raised (issue 6, "Bad input").
+last valid state, recorded as a failed episode rather than raised.
 :meth:`Trajectory.from_episode` reads a recorded demonstration (:func:`hcs_gym.recording.load`), so a
 driver's recordings and a model's rollouts are scored by the same code.
 """

@@ -1,4 +1,4 @@
-"""``load(path)``: a recorded dataset's episodes as named arrays (interfaces.md, "Episodes")."""
+"""``load(path)``: a recorded dataset's episodes as named arrays."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The similarity study of issue 6: the article's Table 3 for any drivers and models, the ceiling, and
+"""The similarity study: the article's Table 3 for any drivers and models, the ceiling, and
 the driver-classification experiment (sigma against a Bayes classifier on aggregate statistics).
 
 * :mod:`~hcs_gym.similarity_study.runs` - :class:`Run` (one episode as the study sees it),

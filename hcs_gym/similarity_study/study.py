@@ -11,7 +11,7 @@ runs of the *recorded* groups together and used for every cell, one HMM per grou
   references and the held-out runs: other roads, another noise seed) - what a perfect model of the
   driver could reach;
 * *fidelity*: sigma(driver, its own model) against the ceiling, and the highest sigma of the driver
-  with another driver's model (issue 6: own >= 0.9 x ceiling, other <= 0.1).
+  with another driver's model (the fidelity targets: own >= 0.9 x ceiling, other <= 0.1).
 
 Study settings (:func:`study_similarity`): the article's method - 16-sample frames, 50 % overlap,
 FFT for the states and FWT for the commands, eps = 1e-4, 8-state HMMs, 3 restarts - with a 512-word

@@ -5,7 +5,7 @@ For every preset of :mod:`agents.scripted` (its true delay d known):
 1. record perturbed demonstrations on the training roads of the shipped datasets (random roads
    100-102, 2 km, motor-noise seed 1; the pulses of
    :data:`agents.compare.recipes.DEMONSTRATION_PERTURBATION`: the driver's intended command is the
-   target, the perturbed applied command an input - the drift remedy of :mod:`agents.hcs`);
+   target, the perturbed applied command an input - the drift remedy of :mod:`agents.imitation.hcs`);
 2. train an HCS model, ``InputRepresentation(n_s=2, n_c=2, n_r=15, tau=1, delay=d)``, 10 hidden
    units at most, once per ``--train-seeds`` seed; the fit is timed;
 3. open-loop e_RMS on the held-out recordings ``recordings/<preset>-test-v0`` (unperturbed, unseen
@@ -20,7 +20,7 @@ For every preset of :mod:`agents.scripted` (its true delay d known):
 With ``--drift`` the same model (first training seed) is also trained on the shipped *unperturbed*
 recording ``recordings/<preset>-train-v0`` (no remedy) to show the drift. A bar chart goes to ``--out``.
 
-    .venv/bin/python benchmarks/hcs_agent.py [--presets stan oliver] [--roads 20] [--train-seeds 0 1 2]
+    .venv/bin/python experiments/hcs_agent.py [--presets stan oliver] [--roads 20] [--train-seeds 0 1 2]
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.compare.recipes import DEMONSTRATION_PERTURBATION, demonstrations, preset_representation
-from agents.hcs import HCSAgent
+from agents.imitation.hcs import HCSAgent
 from agents.scripted import PRESETS, preset
 from hcs_gym.evaluation import evaluate
 from hcs_gym.recording import DriverInfo, load, record
@@ -75,7 +75,7 @@ def main() -> int:
     parser.add_argument("--train-seeds", type=int, nargs="+", default=[0], help="random_state of training")
     parser.add_argument("--hidden", type=int, default=10)
     parser.add_argument("--drift", action="store_true", help="also train on the unperturbed recordings")
-    parser.add_argument("--out", type=Path, default=Path("runs/benchmarks/hcs_agent"))
+    parser.add_argument("--out", type=Path, default=Path("runs/experiments/hcs_agent"))
     args = parser.parse_args()
     roads = [
         {"generator": "random_road", "seed": args.road_seed + i, "length_m": 2000.0}

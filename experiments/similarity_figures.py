@@ -13,7 +13,7 @@ matrix for synthetic drivers (:mod:`hcs_gym.similarity.synthetic`: a calm "human
 "human" and a perturbed "model" of each; codebook 128, 8 states, one codebook fitted on the two
 humans) and saves it as ``table3_synthetic.png`` - a demonstration of the pipeline, not the article's data.
 
-    .venv/bin/python benchmarks/similarity_figures.py [--out runs/figures] [--grid 49] [--alphas 39]
+    .venv/bin/python experiments/similarity_figures.py [--out runs/figures] [--grid 49] [--alphas 39]
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ and is "significantly more fuel-efficient"; Oliver "achieves higher average spee
 and "exhibits stability for a broader range of initial and environmental conditions (Fig. 9)". The
 presets are synthetic stand-ins for those people, so whether they agree is a finding, not a target.
 
-Usage: ``python benchmarks/skill_criteria.py [--jobs 2] [--out runs/skill_criteria]``.
+Usage: ``python experiments/skill_criteria.py [--jobs 2] [--out runs/skill_criteria]``.
 """
 
 from __future__ import annotations

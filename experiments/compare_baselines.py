@@ -8,9 +8,9 @@ policy, driven on the held-out recordings' roads, to every human's recordings (o
 as in the similarity study). Models are cached under ``--out`` (a second run
 only scores). Prints the table, then per driver the verdict - the HCS models' sigma to their own
 human against the best RL or BC baseline's - and the count of drivers for which it holds, with the
-wall time and the load average before and after (other engineers' jobs share the 2 cores).
+wall time and the load average before and after (other jobs may share the cores).
 
-    .venv/bin/python benchmarks/compare_baselines.py [--presets stan oliver] [--seeds 0 1 2] [--roads 20]
+    .venv/bin/python experiments/compare_baselines.py [--presets stan oliver] [--seeds 0 1 2] [--roads 20]
                                                      [--out runs/compare]
 """
 

@@ -5,7 +5,7 @@ the peer) drives one episode on each of ``--roads`` seeded random 2 km roads (ca
 env: reset seed ``--seed + i``; the roads of a single env reset with that seed). Printed:
 
 1. per driver: its true delay / granularity / order / style, the share of roads completed
-   (``end_reason == "road_end"``; issue 3 asks >= 95 %), mean speed, |steering| and force
+   (``end_reason == "road_end"``; target >= 95 %), mean speed, |steering| and force
    statistics, time on the brake, peak lateral acceleration;
 2. two-sample Kolmogorov-Smirnov distances (scipy) between the pooled per-step speed, steering and
    force distributions of preset pairs — the matched pair (tom, tim) should be close on all three
@@ -15,7 +15,7 @@ env: reset seed ``--seed + i``; the roads of a single env reset with that seed).
 Plots in ``--out``: distributions.png (the three distributions per preset) and traces.png (the
 first 40 s of each preset's shipped test recording on road 200: the styles side by side).
 
-    .venv/bin/python benchmarks/driver_presets.py [--roads 40] [--seed 1000] [--out runs/driver_presets]
+    .venv/bin/python experiments/driver_presets.py [--roads 40] [--seed 1000] [--out runs/driver_presets]
 """
 
 from __future__ import annotations

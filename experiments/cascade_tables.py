@@ -8,7 +8,7 @@ cross-validation points in the function's own units; mean, standard deviation an
 
 Table 1: {variable, sinusoidal, sigmoidal} x {quickprop, NDEKF}. Table 2: quickprop-trained
 1-25-1 (76 parameters) and 1-10-5-1 (81) networks against the 10-unit variable cascade with NDEKF
-(77). Both tables are printed beside the article's values (shared/paper/tables.json).
+(77). Both tables are printed beside the article's values (docs/article/tables.json).
 
 Timings (2 cores; noisy on a shared machine, so every figure has a peer measured in the same run):
 one 10-unit NDEKF fit on 1500 points (target <= 1 s; peer: the quickprop cascade), the whole of
@@ -17,7 +17,7 @@ outputs, 30 hidden units, 8 candidates per unit - on a synthetic stand-in for dr
 (target <= 5 min; peer: a torch MLP with about the same parameter count trained by Adam until it
 reaches the cascade's validation error, or for at most 600 s).
 
-Usage: ``python benchmarks/cascade_tables.py [--quick] [--jobs 2] [--out runs/cascade_tables]``.
+Usage: ``python experiments/cascade_tables.py [--quick] [--jobs 2] [--out runs/cascade_tables]``.
 The full protocol is the default (about 15 minutes on 2 cores); ``--quick`` runs 5 trials and a
 5,000-pattern, 10-unit driving fit with a 120 s MLP budget. Results are also written as JSON and a
 PNG plot to ``--out``.
@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-PAPER_TABLES = Path(__file__).resolve().parents[2] / "shared" / "paper" / "tables.json"
+PAPER_TABLES = Path(__file__).resolve().parents[1] / "docs" / "article" / "tables.json"
 FUNCTIONS: dict[str, tuple[Callable[[np.ndarray], np.ndarray], float]] = {
     "f1": (lambda x: x**3 + 0.3 * x**2 - 0.4 * x, 1.0),  # eq. (8), x in [-1, 1]
     "f2": (lambda x: 1.0 / (1.0 + x**2), 4.0),  # eq. (9), x in [-4, 4]

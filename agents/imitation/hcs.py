@@ -5,7 +5,7 @@ recorded episodes -> (X, y) samples of :class:`hcs_gym.representation.InputRepre
 :class:`agents.cascade.CascadeRegressor` (NDEKF, variable activations) -> a policy that drives
 HCSDriving-v0 through Stable-Baselines3's ``predict``.
 
-Timing (eq. 11, the same as the training targets; :class:`agents.policy_buffer.DecisionSchedule`,
+Timing (eq. 11, the same as the training targets; :class:`agents.imitation.policy.DecisionSchedule`,
 shared with behaviour cloning). The agent decides at steps k = 0, tau, 2 tau, ... of an episode,
 from the sample of o_k; the decision is the command of step k + tau + delay - 1 and is held for tau
 steps, so decisions follow each other without gap or overlap. Before the first decision takes
@@ -33,7 +33,7 @@ never visited. Two remedies, usable together:
   and the intended command as the target (:meth:`InputRepresentation.training_pairs`), so the model
   learns how the driver recovers rather than to repeat the command it sees;
 * expert relabelling of model-visited states (DAgger, Ross et al. 2011) for scripted drivers:
-  :mod:`agents.hcs_dagger`.
+  :mod:`agents.imitation.dagger`.
 
 Model files are one ``.npz`` read with ``allow_pickle=False`` (:mod:`agents.model_files`): a JSON
 ``header`` (format ``hcs-gym/hcs-agent`` and its version, the representation, the regressor's
@@ -53,14 +53,14 @@ import numpy as np
 
 import hcs_gym
 from agents.cascade import CascadeRegressor, ModelFileError
-from agents.model_files import read_model_file, write_model_file
-from agents.policy_buffer import (
+from agents.imitation.policy import (
     DecisionSchedule,
     DecisionState,
     check_deadband_setting,
     hold_small_steering,
     open_loop_rms,
 )
+from agents.model_files import read_model_file, write_model_file
 from hcs_gym.env import COMMAND_SLICE
 from hcs_gym.representation import EpisodeLike, InputRepresentation
 
@@ -160,7 +160,7 @@ class RepresentationPolicy:
     """What an imitation model on an :class:`InputRepresentation` does once it can map input vectors
     to commands (``predict_commands``, in subclasses): its open-loop e_RMS on recordings and SB3-style
     driving with the representation's running buffer and the steering deadband
-    (``steer_deadband_rad_``). Shared by :class:`HCSAgent` and :class:`agents.bc.BCAgent`."""
+    (``steer_deadband_rad_``). Shared by :class:`HCSAgent` and :class:`agents.imitation.bc.BCAgent`."""
 
     representation: InputRepresentation
 
@@ -193,7 +193,7 @@ class RepresentationPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, DecisionState]:
         """SB3-style: observation (35,) -> command (2,) or (n, 35) -> (n, 2) float32, and the new state
-        (:meth:`agents.policy_buffer.DecisionSchedule.predict`: history buffer and pending decisions).
+        (:meth:`agents.imitation.policy.DecisionSchedule.predict`: history buffer and pending decisions).
 
         ``state`` None starts every car's episode; ``episode_start`` (n,) restarts the cars marked
         True. ``deterministic`` is accepted for SB3 compatibility (the network is deterministic).

@@ -135,7 +135,7 @@ def check_deadband_setting(value: float | str, owner: str) -> float | str:
 
 
 def hold_small_steering(action: np.ndarray, observation: np.ndarray, deadband_rad: float) -> np.ndarray:
-    """The steering deadband of a driver who corrects only when it is worth it (:mod:`agents.hcs`):
+    """The steering deadband of a driver who corrects only when it is worth it (:mod:`agents.imitation.hcs`):
     commands (2,) / (n, 2) whose steering differs from the observation's previous steering u_{k-1}
     by at most ``deadband_rad`` keep that steering; a copy, or ``action`` itself when the deadband is 0."""
     if deadband_rad <= 0.0:

@@ -4,14 +4,14 @@ The article's baseline for cascade networks is "comparably sized multi-layer fee
 networks" (Table 2). :class:`BCAgent` is that comparison for driving: a fully connected network
 (PyTorch, CPU) from the eq. (11), (32)-(35) input vector of a
 :class:`~hcs_gym.representation.InputRepresentation` to the command, trained by plain regression on
-the training pairs the HCS agent uses (:func:`agents.hcs.training_set`: the driver's *intended*
+the training pairs the HCS agent uses (:func:`agents.imitation.hcs.training_set`: the driver's *intended*
 command as the target when a recording carries perturbations, the applied commands in the inputs),
-and driven with the HCS agent's timing (:class:`agents.policy_buffer.DecisionSchedule`: decisions
+and driven with the HCS agent's timing (:class:`agents.imitation.policy.DecisionSchedule`: decisions
 every tau steps, held, landing ``delay`` steps later, the history buffer in SB3's ``state``).
-Expert relabelling works unchanged: :func:`agents.hcs_dagger.dagger` accepts a BCAgent. The HCS
+Expert relabelling works unchanged: :func:`agents.imitation.dagger.dagger` accepts a BCAgent. The HCS
 agent's steering deadband is available too (``steer_deadband_rad``, default 0: none; ``"auto"`` reads
-it off the training episodes by :func:`agents.hcs.steer_deadband`; applied by
-:func:`agents.policy_buffer.hold_small_steering`), so the two networks can be compared with the same
+it off the training episodes by :func:`agents.imitation.hcs.steer_deadband`; applied by
+:func:`agents.imitation.policy.hold_small_steering`), so the two networks can be compared with the same
 output rule.
 
 Size. By default the network has two equal hidden layers whose width makes its free parameters
@@ -58,8 +58,14 @@ import hcs_gym
 from agents.cascade import ModelFileError, n_weights
 from agents.cascade.mlp import mlp_n_params
 from agents.cascade.scaling import Standardizer
-from agents.hcs import EpisodeSource, RepresentationPolicy, load_episodes, steer_deadband, training_set
-from agents.policy_buffer import (
+from agents.imitation.hcs import (
+    EpisodeSource,
+    RepresentationPolicy,
+    load_episodes,
+    steer_deadband,
+    training_set,
+)
+from agents.imitation.policy import (
     check_deadband_setting,
 )
 from hcs_gym.env import DT_S
@@ -157,7 +163,7 @@ class BCAgent(RepresentationPolicy):
         given (0: no validation, train ``max_epochs`` and keep the last weights).
     random_state : seed of the split, the initial weights and the minibatch order.
     steer_deadband_rad : steering changes up to this (rad) are not made, as in
-        :class:`agents.hcs.HCSAgent`; ``"auto"``: read off the training episodes.
+        :class:`agents.imitation.hcs.HCSAgent`; ``"auto"``: read off the training episodes.
     verbose : progress bar over epochs.
 
     Attributes after fit/load: ``network_`` (torch), ``input_scaler_``, ``output_scaler_``,

@@ -6,7 +6,7 @@ defaults (:data:`agents.rl.DEFAULTS`) for ``--timesteps-<algo>`` samples, checki
 ``--checks``-th of the budget. The final policy is then loaded back from disk
 (:func:`agents.rl.load_rl_policy`) and scored by :func:`hcs_gym.evaluation.evaluate` on the same roads
 at 50 Hz, beside the peer measured in the same run: the scripted
-:class:`~agents.scripted.LaneKeepingDriver` on the same roads. Targets (issue 7): >= 90 % of the
+:class:`~agents.scripted.LaneKeepingDriver` on the same roads. Targets: >= 90 % of the
 roads completed, total wall time (setup, training, checks, saving) <= 600 s.
 
 Printed: the summary table (samples, wall times, completion, average speed, RMS offset, peak lateral
@@ -16,8 +16,8 @@ vector-env adapter against SB3's DummyVecEnv over ``gym.make`` envs (samples/s, 
 Written to ``--out``: ``summary.md``, ``curve.csv``, ``rl_baselines.png`` (completion and speed against
 training wall time and samples) and each algorithm's policy directory.
 
-    .venv/bin/python benchmarks/rl_baselines.py [--algos ppo sac] [--roads 20] [--seed 0]
-                                                [--out runs/benchmarks/rl_baselines]
+    .venv/bin/python experiments/rl_baselines.py [--algos ppo sac] [--roads 20] [--seed 0]
+                                                [--out runs/experiments/rl_baselines]
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.rl import DEFAULTS, EvalPoint, held_out_roads, load_rl_policy, plot_curves, train_rl
-from agents.sb3_vec_env import HCSVecEnv, make_reference_vec_env
+from agents.rl.vec_env import HCSVecEnv, make_reference_vec_env
 from agents.scripted import LaneKeepingDriver
 from hcs_gym.evaluation import EvaluationTable, evaluate
 
@@ -77,7 +77,7 @@ def main() -> None:
         "--test-roads", type=int, default=50, help="held-out 2 km roads of the final evaluation"
     )
     parser.add_argument("--checks", type=int, default=20, help="held-out checks per run")
-    parser.add_argument("--out", type=Path, default=Path("runs/benchmarks/rl_baselines"))
+    parser.add_argument("--out", type=Path, default=Path("runs/experiments/rl_baselines"))
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     roads, test_roads = held_out_roads(args.roads), held_out_roads(args.test_roads)

@@ -1,7 +1,7 @@
 """Expert relabelling of model-visited states (DAgger, Ross, Gordon & Bagnell 2011) for HCS agents.
 
 A cascade model that sees its own past commands drifts in closed loop into states its driver never
-visited (see :mod:`agents.hcs`). When the driver is a program (a scripted preset), it can be asked
+visited (see :mod:`agents.imitation.hcs`). When the driver is a program (a scripted preset), it can be asked
 what it would have done there: the model drives the demonstrations' roads, a *shadow* copy of the
 driver rides along, and every step is stored with the model's command as the applied one and the
 driver's as the intended one - the same layout as a perturbed recording, so
@@ -26,15 +26,16 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from agents.hcs import EpisodeSource, load_episodes
-from agents.policy_buffer import COMMAND_HIGH, COMMAND_LOW
+from agents.imitation.hcs import EpisodeSource, load_episodes
+from agents.imitation.policy import COMMAND_HIGH, COMMAND_LOW
 from hcs_gym.env import COMMAND_SLICE
 from hcs_gym.recording.recorder import Policy
 from hcs_gym.representation import EpisodeLike, InputRepresentation
 
 
 class Learner(Policy, Protocol):
-    """What DAgger trains: an eq. (11) policy (:class:`agents.hcs.HCSAgent`, ``agents.bc.BCAgent``)."""
+    """What DAgger trains: an eq. (11) policy (:class:`agents.imitation.hcs.HCSAgent`,
+    :class:`agents.imitation.bc.BCAgent`)."""
 
     representation: InputRepresentation
     training_: dict[str, Any]

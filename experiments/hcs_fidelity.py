@@ -4,8 +4,8 @@ For every preset of :mod:`agents.scripted`, its HCS model is made by the one rec
 (:mod:`agents.compare.recipes`: ``preset_agent`` trained on ``shipped_demonstrations`` - the shipped
 clean runs on roads 100-102 and the perturbed run from rest on road 103; n_s = n_c = 2, tau = 1,
 delay = the driver's control delay, 10 hidden units at most, the steering deadband
-:func:`agents.hcs.steer_deadband` reads off the demonstrations). The delay is the preset's
-``delay_steps``; the notes also show the delay :func:`agents.hcs.reaction_delay` reads off the
+:func:`agents.imitation.hcs.steer_deadband` reads off the demonstrations). The delay is the preset's
+``delay_steps``; the notes also show the delay :func:`agents.imitation.hcs.reaction_delay` reads off the
 recordings (the article's "determined experimentally"), which agrees for every preset. Then:
 
 * **completion / speed**: :func:`hcs_gym.evaluation.evaluate` on ``--roads`` unseen generated 2 km
@@ -26,7 +26,7 @@ recordings (the article's "determined experimentally"), which agrees for every p
 Seeds: training ``--train-seed`` (default 0), study codebook / HMM seed 0, roads as above. Options
 ``--history N`` (n_s = n_c = N) and ``--hidden N`` override the recipe for experiments.
 
-    .venv/bin/python benchmarks/hcs_fidelity.py [--presets stan oliver] [--roads 20] [--train-seed 0]
+    .venv/bin/python experiments/hcs_fidelity.py [--presets stan oliver] [--roads 20] [--train-seed 0]
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from agents.compare.recipes import (
     preset_representation,
     shipped_demonstrations,
 )
-from agents.hcs import HCSAgent, reaction_delay
+from agents.imitation.hcs import HCSAgent, reaction_delay
 from agents.scripted import PRESETS, HumanLikeDriver, preset
 from hcs_gym.evaluation import evaluate
 from hcs_gym.similarity_study import (
