@@ -18,8 +18,8 @@ from agents.cli import main
 from agents.compare import compare, thesis_verdicts
 from agents.compare.budget import BUDGETS
 from agents.compare.recipes import shipped_demonstrations
-from agents.compare.roster import Entry, ModelCache, bc_entry, hcs_entry, rl_entry, training_data
 from agents.compare.scoring import similarity_drives
+from agents.compare.training import Entry, ModelCache, bc_entry, hcs_entry, rl_entry, training_data
 from agents.rl.normalization import NormalizationState
 from agents.rl.policy import POLICY_FILE
 from agents.scripted import PRESETS

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,13 @@ from hcs_gym.similarity_study import held_out_label, model_label
 DRIVERS = ("stan", "oliver")
 RADII_M = (30.0, 120.0)
 SPEEDS_MPS = (15.0,)
+STORED_OUTPUT = Path(__file__).parent / "data" / "demo_tiny_output.txt"
+"""What the demo fixture prints, through :func:`normalised`."""
+
+
+def normalised(printed: str, out: Path) -> str:
+    """``printed`` with the output directory written ``<out>`` and every wall time ``<t> s``."""
+    return re.sub(r"\b\d+(?:\.\d+)? s\b", "<t> s", printed.replace(str(out), "<out>"))
 
 
 @pytest.fixture(scope="module")
@@ -53,6 +61,19 @@ def test_every_output_file_exists_and_is_printed(demo: tuple[Path, str]) -> None
         assert f"  {path}\n" in printed, path
     for picture in [p for p in expected if p.suffix == ".png"]:
         assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_printed_output_is_the_stored_copy(demo: tuple[Path, str]) -> None:
+    """Every numbered section prints what it announces, the same values every time."""
+    out, printed = demo
+    assert normalised(printed, out) == STORED_OUTPUT.read_text(encoding="utf-8")
+
+
+def test_normalised_masks_wall_times_and_the_output_directory() -> None:
+    out = Path("/tmp/pytest-7/demo0")
+    printed = f"fit 7.7 s; e_RMS 1.24 mrad\n  {out}/skill_criteria.csv\ndemo done in 20 s\n| 87.2 | 5 |"
+    expected = "fit <t> s; e_RMS 1.24 mrad\n  <out>/skill_criteria.csv\ndemo done in <t> s\n| 87.2 | 5 |"
+    assert normalised(printed, out) == expected
 
 
 def test_similarity_matrix_holds_every_driver_and_model(demo: tuple[Path, str]) -> None:

@@ -7,38 +7,62 @@ import shlex
 import sys
 from pathlib import Path
 
+from agents.commands._options import (
+    BUDGET_NAMES,
+    PRESET_NAMES,
+    RL_ALGORITHMS,
+    add_out_argument,
+    add_quiet_argument,
+    add_road_arguments,
+    listing,
+)
+
 HELP = "compare scripted drivers, their HCS and BC models and RL baselines: one table, the thesis, plots"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--budget", default="full", help="tiny (a quick check) or full (the README run; default)"
+        "--budget", choices=BUDGET_NAMES, default="full", help="tiny: a quick check; full: the README run"
     )
+    add_out_argument(parser, "output directory", default=Path("runs/compare"))
     parser.add_argument(
-        "--out", type=Path, default=Path("runs/compare"), help="output directory (runs/compare)"
-    )
-    parser.add_argument(
-        "--presets", nargs="+", default=None, metavar="NAME", help="scripted drivers compared (default: all)"
+        "--presets",
+        nargs="+",
+        default=None,
+        metavar="NAME",
+        help=f"scripted drivers compared, of: {listing(PRESET_NAMES)} (default: all)",
     )
     parser.add_argument(
         "--roads",
         type=int,
         default=None,
         metavar="N",
-        help="unseen roads of the criteria (budget's: 20; sigma uses the held-out recordings' roads)",
+        help="unseen roads of the criteria; sigma uses the held-out recordings' roads "
+        "(default: the budget's, 20)",
     )
-    parser.add_argument("--road-seed", type=int, default=5000, metavar="S", help="first road seed (5000)")
-    parser.add_argument(
-        "--road-length", type=float, default=None, metavar="M", help="road length, m (budget's: 2000)"
-    )
-    parser.add_argument(
-        "--seeds", type=int, nargs="+", default=[0], metavar="S", help="noise / training seeds (default 0)"
-    )
-    parser.add_argument(
-        "--rl-algos", nargs="*", default=["ppo", "sac"], metavar="ALGO", help="RL baselines (ppo sac; td3)"
+    add_road_arguments(
+        parser,
+        "first road seed",
+        "road length, m (default: the budget's, 2000)",
+        seed_default=5000,
+        length_default=None,
     )
     parser.add_argument(
-        "--timesteps", type=int, default=None, metavar="N", help="RL samples per algorithm (budget's)"
+        "--seeds", type=int, nargs="+", default=[0], metavar="S", help="noise / training seeds"
+    )
+    parser.add_argument(
+        "--rl-algos",
+        nargs="*",
+        default=["ppo", "sac"],
+        metavar="ALGO",
+        help=f"RL baselines, of: {listing(RL_ALGORITHMS)}",
+    )
+    parser.add_argument(
+        "--timesteps",
+        type=int,
+        default=None,
+        metavar="N",
+        help="RL samples per algorithm (default: the budget's)",
     )
     parser.add_argument(
         "--hcs-models", nargs="+", default=[], metavar="[DRIVER=]MODEL", help="HCS models to use, not train"
@@ -46,7 +70,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--bc-models", nargs="+", default=[], metavar="[DRIVER=]MODEL", help="BC models to use, not train"
     )
-    for algo in ("ppo", "sac", "td3"):
+    for algo in RL_ALGORITHMS:
         parser.add_argument(
             f"--{algo}",
             nargs="+",
@@ -55,10 +79,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
             help=f"{algo.upper()} policy directories to use",
         )
     parser.add_argument(
-        "--recordings-dir", type=Path, default=None, metavar="DIR", help="where <preset>-train/test-v0 live"
+        "--recordings-dir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="where <preset>-train/test-v0 live (default: the shipped recordings/)",
     )
     parser.add_argument("--retrain", action="store_true", help="train again even if the cache holds models")
-    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    add_quiet_argument(parser)
 
 
 def command_line(args: argparse.Namespace) -> str:
@@ -94,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
     from agents.compare.run import RECORDINGS_DIR
     from agents.scripted import PRESETS
 
-    rl_models = {algo: getattr(args, algo) for algo in ("ppo", "sac", "td3") if getattr(args, algo)}
+    rl_models = {algo: getattr(args, algo) for algo in RL_ALGORITHMS if getattr(args, algo)}
     try:
         result = compare(
             args.presets or list(PRESETS),
@@ -117,9 +145,6 @@ def run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print("interrupted (models trained so far are cached under the output directory)", file=sys.stderr)
         return 130
-    except ValueError as error:
-        print(f"hcs-gym compare: error: {error}", file=sys.stderr)
-        return 2
     print(result.format())
     print(f"\n→ {args.out}: " + ", ".join(path.name for path in result.files))
     return 0

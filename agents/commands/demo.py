@@ -7,32 +7,34 @@
    off the recordings); the held-out open-loop e_RMS is printed, the models are saved under
    ``models/`` (``hcs-gym rollout`` drives them).
 2. **Rollouts** - each model drives the three unseen test roads (200-202) from the held-out
-   recordings' start.
+   recordings' start; one summary row per model (rollouts, completed, mean duration and speed).
 3. **Table 3** - :func:`hcs_gym.similarity_study.run_study`: sigma between every driver's
    recordings, its held-out recordings and the models' rollouts; the fidelity table (ceiling, own
-   model, closest other model); the classification of the 15 held-out runs by sigma beside the
-   Bayes classifiers on aggregate statistics.
+   model, closest other model); the model rollouts; the classification of the 15 held-out runs by
+   sigma beside the Bayes classifiers on aggregate statistics. Files under ``similarity/``.
 4. **Skill criteria** - :func:`hcs_gym.evaluation.evaluate` of each driver (the preset with the test
-   recordings' motor-noise seed 2) and of each model on the test roads: means over the three roads.
+   recordings' motor-noise seed 2) and of each model on the test roads: means over the three roads,
+   ``skill_criteria.csv``.
 5. **Fig. 5** - recorded against model commands (steering, P_f) on the same test road from the same
-   start, driver left and model right: ``<driver>_commands.png``.
+   start, driver left and model right: ``<driver>_commands.png``; printed: the RMS and largest
+   commands of both traces.
 6. **Fig. 9** - each model's stability map: s-curves of radii ``--radii`` entered at ``--speeds``
    (:func:`hcs_gym.evaluation.stability_profile`): ``<driver>_model_stability.png``.
 
-Issue 2's lane-keeping picture is no longer part of the demo: the recorded drivers' traces of Fig. 5
-show the same (a scripted driver's commands on a generated road), and ``hcs-gym replay`` draws any
-recording. Everything goes under ``--out`` (default runs/demo), each file's path is printed.
+Everything goes under ``--out`` (default runs/demo); the paths of the files written are printed at the
+end. ``hcs-gym replay`` draws any recording.
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
-import sys
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
+
+from agents.commands._options import PRESET_NAMES, add_out_argument, add_quiet_argument, listing
 
 HELP = "the article end to end: train HCS models, Table 3, skill criteria, Fig. 5 traces, Fig. 9 maps"
 
@@ -60,21 +62,32 @@ CRITERIA_SHOWN = (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--drivers", nargs="+", default=list(DEFAULT_DRIVERS), help="presets to model (default stan oliver)"
+        "--drivers",
+        nargs="+",
+        default=list(DEFAULT_DRIVERS),
+        metavar="NAME",
+        help=f"presets to model, of: {listing(PRESET_NAMES)}",
     )
     parser.add_argument(
-        "--hidden", type=int, default=None, help="hidden units at most (default: the recipe's)"
+        "--hidden", type=int, default=None, metavar="N", help="hidden units at most (default: the recipe's)"
     )
-    parser.add_argument("--train-seed", type=int, default=0, help="random_state of training (default 0)")
+    parser.add_argument("--train-seed", type=int, default=0, metavar="S", help="random_state of training")
     parser.add_argument(
-        "--radii", type=float, nargs="+", default=list(DEFAULT_RADII_M), help="s-curve radii, m"
+        "--radii", type=float, nargs="+", default=list(DEFAULT_RADII_M), metavar="M", help="s-curve radii, m"
     )
     parser.add_argument(
-        "--speeds", type=float, nargs="+", default=list(DEFAULT_SPEEDS_MPS), help="s-curve start speeds, m/s"
+        "--speeds",
+        type=float,
+        nargs="+",
+        default=list(DEFAULT_SPEEDS_MPS),
+        metavar="V",
+        help="s-curve start speeds, m/s",
     )
-    parser.add_argument("--trace-seconds", type=float, default=60.0, help="length of the Fig. 5 traces, s")
-    parser.add_argument("--out", type=Path, default=Path("runs/demo"), help="output directory (runs/demo)")
-    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.add_argument(
+        "--trace-seconds", type=float, default=60.0, metavar="S", help="length of the Fig. 5 traces, s"
+    )
+    add_out_argument(parser, "output directory", default=Path("runs/demo"))
+    add_quiet_argument(parser)
 
 
 def train_models(
@@ -122,6 +135,64 @@ def skill_table(drivers: Sequence[str], models: Mapping[str, Any], roads: Sequen
     return Table.from_rows(rows)
 
 
+def trace_commands(run: Any, seconds: float) -> Any:
+    """The (T, 2) commands (delta rad, P_f N) of the first ``seconds`` of ``run`` (a similarity-study
+    Run): what Fig. 5 draws."""
+    from hcs_gym.env import DT_S
+
+    return run.commands[: round(seconds / DT_S)]
+
+
+def rollouts_summary(rollouts: Mapping[str, Sequence[Any]]) -> Any:
+    """One row per model: its rollouts, how many reached the road's end, their mean duration (s) and
+    the mean over rollouts of their mean v_eta (m/s) (a :class:`hcs_gym.evaluation.Table`)."""
+    import numpy as np
+
+    from hcs_gym.evaluation import Table
+
+    rows = []
+    for runs in rollouts.values():
+        driven = [run for run in runs if run.n_steps]
+        rows.append(
+            {
+                "model": runs[0].source,
+                "rollouts": len(runs),
+                "completed": sum(run.end_reason == "road_end" for run in runs),
+                "mean_time_s": float(np.mean([run.n_steps * run.dt_s for run in runs])),
+                "mean_v_eta_mps": float(np.mean([run.states[:, 1].mean() for run in driven]))
+                if driven
+                else float("nan"),
+            }
+        )
+    return Table.from_rows(rows)
+
+
+def traces_summary(pairs: Sequence[tuple[Any, Any]], seconds: float) -> Any:
+    """Two rows per (recorded, model) pair of Fig. 5: who drove, the road, the trace's length (s), the
+    RMS and largest |delta| (rad) and the RMS P_f (N) of the commands drawn."""
+    import numpy as np
+
+    from hcs_gym.env import DT_S
+    from hcs_gym.evaluation import Table
+
+    rows = []
+    for recorded, model in pairs:
+        for run, who in ((recorded, recorded.driver), (model, model.source)):
+            commands = trace_commands(run, seconds)
+            steer, force = (commands if len(commands) else np.full((1, 2), np.nan)).T
+            rows.append(
+                {
+                    "commands of": who,
+                    "road": run.road,
+                    "time_s": len(commands) * DT_S,
+                    "rms_steer_rad": float(np.sqrt(np.mean(steer**2))),
+                    "max_abs_steer_rad": float(np.abs(steer).max()),
+                    "rms_force_N": float(np.sqrt(np.mean(force**2))),
+                }
+            )
+    return Table.from_rows(rows)
+
+
 def plot_commands(recorded: Any, model: Any, seconds: float, path: Path) -> Path:
     """Fig. 5: steering and P_f over the first ``seconds`` of a recorded run (left) and of the model's
     run on the same road from the same start (right); shared axes per row."""
@@ -135,7 +206,7 @@ def plot_commands(recorded: Any, model: Any, seconds: float, path: Path) -> Path
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 5), sharex=True, sharey="row", layout="constrained")
     for column, (run, who) in enumerate(((recorded, recorded.driver), (model, model.source))):
-        commands = run.commands[: round(seconds / DT_S)]
+        commands = trace_commands(run, seconds)
         t = np.arange(len(commands)) * DT_S
         axes[0, column].plot(t, commands[:, 0], lw=0.8, color="tab:blue")
         axes[1, column].plot(t, commands[:, 1] / 1000.0, lw=0.8, color="tab:red")
@@ -195,11 +266,7 @@ def run(args: argparse.Namespace) -> int:
     from hcs_gym.similarity_study import format_study, load_driver_runs, model_rollouts, run_study, save_study
 
     start = time.perf_counter()
-    try:
-        drivers = check_arguments(args)
-    except ValueError as error:
-        print(f"hcs-gym demo: error: {error}", file=sys.stderr)
-        return 2
+    drivers = check_arguments(args)
     out: Path = args.out
     progress = not args.quiet
     references = load_driver_runs([SHIPPED_RECORDINGS / f"{d}-train-v0" for d in PRESETS])
@@ -208,6 +275,7 @@ def run(args: argparse.Namespace) -> int:
     models, paths = train_models(drivers, args.hidden, args.train_seed, out, progress)
     print("\n== 2. model rollouts on the unseen test roads 200-202")
     rollouts = model_rollouts(models, references, held_out, progress=progress)
+    print(rollouts_summary(rollouts).to_markdown(digits=4))
     print("\n== 3. similarity (Table 3), fidelity and driver classification")
     result = run_study(references, held_out, rollouts)
     print(format_study(result))
@@ -218,12 +286,10 @@ def run(args: argparse.Namespace) -> int:
     print(criteria.to_markdown(digits=4))
     paths.append(criteria.to_csv(out / "skill_criteria.csv"))
     print("\n== 5. Fig. 5: recorded vs model commands")
-    for driver in drivers:
-        paths.append(
-            plot_commands(
-                held_out[driver][0], rollouts[driver][0], args.trace_seconds, out / f"{driver}_commands.png"
-            )
-        )
+    pairs = [(held_out[driver][0], rollouts[driver][0]) for driver in drivers]
+    print(traces_summary(pairs, args.trace_seconds).to_markdown(digits=4))
+    for driver, (recorded, model) in zip(drivers, pairs, strict=True):
+        paths.append(plot_commands(recorded, model, args.trace_seconds, out / f"{driver}_commands.png"))
     print("\n== 6. Fig. 9: stability maps of the models")
     paths += stability_maps(models, args.radii, args.speeds, out, progress)
     print("\nwrote:")

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 import re
-import sys
 
-from hcs_gym.recording.cli_args import add_dataset_arguments, output_path, write_mode
+from agents.commands._options import add_dataset_arguments, output_path, write_mode
 
 HELP = "drive HCSDriving-v0 yourself (keyboard or gamepad, real time) and record it as a Minari dataset"
 
@@ -18,7 +17,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--input",
         choices=("auto", "keyboard", "gamepad"),
         default="auto",
-        help="auto: a gamepad when one is connected, else the keyboard (default)",
+        help="auto: a gamepad when one is connected, else the keyboard",
     )
     parser.epilog = (
         "Arrows or WASD steer and work the pedals (gas up to +4000 N, brake down to -8000 N); "
@@ -31,26 +30,20 @@ def run(args: argparse.Namespace) -> int:
     from hcs_gym.recording.session import drive_session
 
     if not re.fullmatch(r"[A-Za-z][\w.-]*", args.driver):
-        print(
-            f"hcs-gym drive: error: driver name {args.driver!r} must start with a letter and contain only "
-            "letters, digits, '_', '.', '-'",
-            file=sys.stderr,
+        raise ValueError(
+            f"driver name {args.driver!r} must start with a letter and contain only "
+            "letters, digits, '_', '.', '-'"
         )
-        return 2
     out = output_path(args, args.driver)
-    try:
-        result = drive_session(
-            args.driver,
-            out,
-            n_episodes=args.episodes,
-            road_seed=args.road_seed,
-            road_length_m=args.road_length,
-            mode=write_mode(args),
-            input_mode=args.input,
-        )
-    except ValueError as error:
-        print(f"hcs-gym drive: error: {error}", file=sys.stderr)
-        return 2
+    result = drive_session(
+        args.driver,
+        out,
+        n_episodes=args.episodes,
+        road_seed=args.road_seed,
+        road_length_m=args.road_length,
+        mode=write_mode(args),
+        input_mode=args.input,
+    )
     for index, reason in zip(result.episodes, result.end_reasons, strict=True):
         print(f"episode {index}: {reason}")
     print(f"{len(result.episodes)} episode(s) → {out}")

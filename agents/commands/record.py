@@ -5,16 +5,28 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hcs_gym.recording.cli_args import add_dataset_arguments, output_path, write_mode
+from agents.commands._options import (
+    PRESET_NAMES,
+    add_dataset_arguments,
+    add_quiet_argument,
+    listing,
+    output_path,
+    write_mode,
+)
 
 HELP = "record a scripted driver preset (headless, progress bar) into a Minari dataset"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--driver", required=True, metavar="PRESET", help="a preset of agents.scripted")
+    parser.add_argument(
+        "--driver",
+        required=True,
+        metavar="PRESET",
+        help=f"a scripted driver preset, of: {listing(PRESET_NAMES)}",
+    )
     add_dataset_arguments(parser)
     parser.add_argument(
-        "--noise-seed", type=int, default=0, metavar="S", help="seed of the driver's motor noise (default 0)"
+        "--noise-seed", type=int, default=0, metavar="S", help="seed of the driver's motor noise"
     )
     parser.add_argument(
         "--perturb",
@@ -30,19 +42,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=25,
         metavar="STEPS",
-        help="steps each perturbation is held (default 25 = 0.5 s)",
+        help="steps each perturbation is held, 25 steps = 0.5 s",
     )
     parser.add_argument(
         "--perturb-fraction",
         type=float,
         default=0.5,
         metavar="F",
-        help="fraction of the hold windows that are perturbed (default 0.5)",
+        help="fraction of the hold windows that are perturbed",
     )
-    parser.add_argument(
-        "--perturb-seed", type=int, default=0, metavar="S", help="perturbation seed (default 0)"
-    )
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--perturb-seed", type=int, default=0, metavar="S", help="perturbation seed")
+    add_quiet_argument(parser, "progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -79,9 +89,6 @@ def run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print(f"interrupted: {len(committed)} episode(s) of this session are safe in {out}", file=sys.stderr)
         return 130
-    except ValueError as error:
-        print(f"hcs-gym record: error: {error}", file=sys.stderr)
-        return 2
     print("\n".join(committed))
     print(
         f"{len(committed)} episode(s) → {out}  (hcs_gym.recording.load({str(out)!r}) or "

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 HELP = "replay a recording's commands open loop on its rebuilt roads; report the largest state difference"
@@ -17,7 +16,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=None,
         metavar="K",
-        help="replay only episode K (repeatable; default all)",
+        help="replay only episode K, repeatable (default: all)",
     )
     parser.add_argument("--render", action="store_true", help="show the replay in the window, in real time")
 
@@ -27,9 +26,8 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         reports = replay(args.path, args.episode, render=args.render)
-    except (ValueError, IndexError) as error:
-        print(f"hcs-gym replay: error: {error}", file=sys.stderr)
-        return 2
+    except IndexError as error:  # an --episode the dataset does not hold: a bad argument
+        raise ValueError(str(error)) from error
     print(
         f"{'episode':>7}  {'driver':<12} {'steps':>6}  {'end':<13} {'max|Δstate|':>11} "
         f"{'max|Δobs|':>10} {'max|Δpose|':>10}"

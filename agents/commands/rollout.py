@@ -3,30 +3,26 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
+
+from agents.commands._options import add_episode_arguments, add_write_mode_arguments, write_mode
 
 HELP = "drive an HCS model on seeded random roads (optionally in the window, optionally recorded)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("model", type=Path, metavar="MODEL", help="a model file written by hcs-gym train")
-    parser.add_argument(
-        "--road-seed", type=int, default=0, metavar="S", help="episode e drives random road S + e (default 0)"
-    )
-    parser.add_argument(
-        "--road-length", type=float, default=2000.0, metavar="M", help="metres (default 2000)"
-    )
-    parser.add_argument("--episodes", type=int, default=1, metavar="N", help="episodes (default 1)")
+    add_episode_arguments(parser)
     parser.add_argument("--render", action="store_true", help="show the drive in the window, in real time")
     parser.add_argument(
         "--record", type=Path, default=None, metavar="PATH", help="record the rollouts into this dataset"
     )
-    existing = parser.add_mutually_exclusive_group()
-    existing.add_argument("--append", action="store_true", help="add episodes to an existing dataset")
-    existing.add_argument("--overwrite", action="store_true", help="replace an existing dataset")
+    add_write_mode_arguments(parser)
     parser.add_argument(
-        "--name", default=None, help="driver name in the recording (default: model file stem)"
+        "--name",
+        default=None,
+        metavar="NAME",
+        help="driver name in the recording (default: the model file's stem)",
     )
 
 
@@ -41,45 +37,37 @@ def run(args: argparse.Namespace) -> int:
 
     env_kwargs = {"render_mode": "human"} if args.render else {}
     runs: list[tuple[int, EpisodeRun]] = []
-    try:
-        if args.episodes < 1:
-            raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
-        agent = HCSAgent.load(args.model)
-        if args.record is not None:
-            driver = DriverInfo(
-                args.name or args.model.stem,
-                "model",
-                {"model_file": str(args.model), "representation": agent.representation.to_dict()},
-            )
-            mode = "append" if args.append else "overwrite" if args.overwrite else "create"
-            record(
-                agent,
-                driver,
-                args.record,
-                n_episodes=args.episodes,
-                road_seed=args.road_seed,
-                road_length_m=args.road_length,
-                mode=mode,
-                env_kwargs=env_kwargs,
-                on_commit=lambda index, run: runs.append((index, run)),
-            )
-        else:
-            env = gym.make(hcs_gym.ENV_ID, **env_kwargs)
-            try:
-                for episode in range(args.episodes):
-                    seed = args.road_seed + episode
-                    run = EpisodeRun(env, agent, random_road_options(seed, args.road_length), reset_seed=seed)
-                    while not run.step():
-                        pass
-                    runs.append((episode, run))
-            finally:
-                env.close()
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
-    except ValueError as error:
-        print(f"hcs-gym rollout: error: {error}", file=sys.stderr)
-        return 2
+    if args.episodes < 1:
+        raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+    agent = HCSAgent.load(args.model)
+    if args.record is not None:
+        driver = DriverInfo(
+            args.name or args.model.stem,
+            "model",
+            {"model_file": str(args.model), "representation": agent.representation.to_dict()},
+        )
+        record(
+            agent,
+            driver,
+            args.record,
+            n_episodes=args.episodes,
+            road_seed=args.road_seed,
+            road_length_m=args.road_length,
+            mode=write_mode(args),
+            env_kwargs=env_kwargs,
+            on_commit=lambda index, run: runs.append((index, run)),
+        )
+    else:
+        env = gym.make(hcs_gym.ENV_ID, **env_kwargs)
+        try:
+            for episode in range(args.episodes):
+                seed = args.road_seed + episode
+                run = EpisodeRun(env, agent, random_road_options(seed, args.road_length), reset_seed=seed)
+                while not run.step():
+                    pass
+                runs.append((episode, run))
+        finally:
+            env.close()
     print(agent.describe())
     print(f"{'episode':>7}  {'road':>6}  {'end':<10} {'distance m':>10} {'time s':>7} {'mean speed m/s':>14}")
     for index, run in runs:

@@ -15,23 +15,23 @@ the one it was trained on, or ``DRIVER=MODEL``. The work itself is
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
+
+from agents.commands._options import (
+    add_out_argument,
+    add_quiet_argument,
+    add_recordings_argument,
+    add_road_arguments,
+    add_seed_argument,
+)
 
 HELP = "similarity matrix (Table 3) of drivers and HCS models, ceiling, and driver classification"
 DEFAULT_OUT = Path("runs/similarity")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--recordings",
-        type=Path,
-        nargs="+",
-        required=True,
-        metavar="PATH",
-        help="datasets of each driver's reference (training) runs",
-    )
+    add_recordings_argument(parser, "datasets of each driver's reference (training) runs")
     parser.add_argument(
         "--held-out",
         type=Path,
@@ -55,16 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="roll models out on N seeded random roads instead of their drivers' recorded roads",
     )
-    parser.add_argument(
-        "--road-seed",
-        type=int,
-        default=0,
-        metavar="S",
-        help="with --roads: road k has seed S + k (default 0)",
-    )
-    parser.add_argument(
-        "--road-length", type=float, default=2000.0, metavar="M", help="with --roads: metres (default 2000)"
-    )
+    add_road_arguments(parser, "with --roads: road k has seed S + k", "with --roads: road length, m")
     parser.add_argument(
         "--pair",
         nargs=2,
@@ -86,17 +77,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="LBG codewords (default: the study's 512; the article's Table 3 used 128)",
     )
-    parser.add_argument(
-        "--seed", type=int, default=0, metavar="S", help="seed of the codebook and HMM starts (default 0)"
-    )
-    parser.add_argument(
-        "--out",
-        type=Path,
-        default=DEFAULT_OUT,
-        metavar="DIR",
-        help=f"output directory (default {DEFAULT_OUT})",
-    )
-    parser.add_argument("--quiet", action="store_true", help="no progress bars (model rollouts)")
+    add_seed_argument(parser, "seed of the codebook and HMM starts")
+    add_out_argument(parser, "output directory", default=DEFAULT_OUT)
+    add_quiet_argument(parser, "progress bars (model rollouts)")
 
 
 def model_driver(spec: str) -> tuple[str | None, Path]:
@@ -137,40 +120,33 @@ def run(args: argparse.Namespace) -> int:
         study_similarity,
     )
 
-    try:
-        if args.roads is not None and not args.models:
-            raise ValueError("--roads chooses where --models are rolled out; give --models too")
-        references = load_driver_runs(args.recordings)
-        held_out = None if args.held_out is None else load_driver_runs(args.held_out)
-        rollouts = None
-        if args.models:
-            rollouts = model_rollouts(
-                load_models(args.models),
-                references,
-                held_out,
-                n_roads=args.roads,
-                road_seed=args.road_seed,
-                road_length_m=args.road_length,
-                progress=not args.quiet,
-            )
-        overrides = {"random_state": args.seed}
-        if args.codebook_size is not None:
-            overrides["codebook_size"] = args.codebook_size
-        options = {} if args.window is None else {"window_s": args.window}
-        result = run_study(
+    if args.roads is not None and not args.models:
+        raise ValueError("--roads chooses where --models are rolled out; give --models too")
+    references = load_driver_runs(args.recordings)
+    held_out = None if args.held_out is None else load_driver_runs(args.held_out)
+    rollouts = None
+    if args.models:
+        rollouts = model_rollouts(
+            load_models(args.models),
             references,
             held_out,
-            rollouts,
-            similarity=study_similarity(**overrides),
-            pair=args.pair,
-            **options,
+            n_roads=args.roads,
+            road_seed=args.road_seed,
+            road_length_m=args.road_length,
+            progress=not args.quiet,
         )
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
-    except ValueError as error:
-        print(f"hcs-gym similarity: error: {error}", file=sys.stderr)
-        return 2
+    overrides = {"random_state": args.seed}
+    if args.codebook_size is not None:
+        overrides["codebook_size"] = args.codebook_size
+    options = {} if args.window is None else {"window_s": args.window}
+    result = run_study(
+        references,
+        held_out,
+        rollouts,
+        similarity=study_similarity(**overrides),
+        pair=args.pair,
+        **options,
+    )
     print(format_study(result))
     if not result.classifications:
         print("\n(no --held-out recordings: nothing to classify, no ceiling)")

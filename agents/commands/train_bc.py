@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-from agents.commands.train import add_representation_arguments, add_training_arguments, fit_and_save
+from agents.commands._options import BC_ACTIVATIONS, add_representation_arguments, add_training_arguments
+from agents.commands.train import fit_and_save
 
 HELP = "train a behaviour-cloning MLP on recordings (the HCS agent's representation and targets)"
 
@@ -21,7 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=10,
         metavar="N",
-        help="size the MLP like a cascade network of N hidden units on the same inputs, eq. (1) (default 10)",
+        help="size the MLP like a cascade network of N hidden units on the same inputs, eq. (1)",
     )
     size.add_argument(
         "--match-model", type=Path, default=None, metavar="HCS_MODEL", help="size it like this HCS model"
@@ -29,9 +29,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     size.add_argument(
         "--hidden-layers", type=int, nargs="+", default=None, metavar="N", help="explicit hidden layer sizes"
     )
-    parser.add_argument("--depth", type=int, default=2, metavar="N", help="hidden layers when matching (2)")
-    parser.add_argument("--activation", default="tanh", help="tanh | relu (default tanh)")
-    parser.add_argument("--epochs", type=int, default=300, metavar="N", help="at most N epochs (default 300)")
+    parser.add_argument("--depth", type=int, default=2, metavar="N", help="hidden layers when matching")
+    parser.add_argument(
+        "--activation", choices=BC_ACTIVATIONS, default="tanh", help="the hidden layers' activation"
+    )
+    parser.add_argument("--epochs", type=int, default=300, metavar="N", help="at most N epochs")
     parser.add_argument(
         "--patience",
         type=int,
@@ -39,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="stop after N epochs without a better validation loss",
     )
-    add_training_arguments(parser, None, "default 0, with --match-model that model's setting")
+    add_training_arguments(parser, None, "0; with --match-model that model's setting")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,33 +49,29 @@ def run(args: argparse.Namespace) -> int:
     from agents.imitation.hcs import HCSAgent
     from hcs_gym.representation import InputRepresentation
 
-    try:
-        params = {
-            **({} if args.steer_deadband is None else {"steer_deadband_rad": args.steer_deadband}),
-            "activation": args.activation,
-            "max_epochs": args.epochs,
-            "patience": args.patience,
-            "random_state": args.seed,
-            "verbose": not args.quiet,
-        }
-        matched_weights = None
-        if args.match_model is not None:
-            hcs_model = HCSAgent.load(args.match_model)
-            matched_weights = int(hcs_model.regressor_.n_weights_)
-            agent = BCAgent.matching(hcs_model, depth=args.depth, **params)
-        else:
-            representation = InputRepresentation(args.n_s, args.n_c, args.n_r, args.tau, args.delay)
-            agent = BCAgent(
-                representation,
-                hidden_layers=args.hidden_layers,
-                match_hidden_units=args.match_hidden_units,
-                depth=args.depth,
-                **params,
-            )
-        fit_and_save(agent, args)
-    except ValueError as error:
-        print(f"hcs-gym train-bc: error: {error}", file=sys.stderr)
-        return 2
+    params = {
+        **({} if args.steer_deadband is None else {"steer_deadband_rad": args.steer_deadband}),
+        "activation": args.activation,
+        "max_epochs": args.epochs,
+        "patience": args.patience,
+        "random_state": args.seed,
+        "verbose": not args.quiet,
+    }
+    matched_weights = None
+    if args.match_model is not None:
+        hcs_model = HCSAgent.load(args.match_model)
+        matched_weights = int(hcs_model.regressor_.n_weights_)
+        agent = BCAgent.matching(hcs_model, depth=args.depth, **params)
+    else:
+        representation = InputRepresentation(args.n_s, args.n_c, args.n_r, args.tau, args.delay)
+        agent = BCAgent(
+            representation,
+            hidden_layers=args.hidden_layers,
+            match_hidden_units=args.match_hidden_units,
+            depth=args.depth,
+            **params,
+        )
+    fit_and_save(agent, args)
     summary = agent.training_
     print(f"{agent.describe()}; {summary['n_samples']} samples of {summary['n_episodes']} episodes")
     if summary["matched_cascade_weights"] is not None:

@@ -4,44 +4,69 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
+
+from agents.commands._options import (
+    RL_ALGORITHMS,
+    RL_NORMALIZATIONS,
+    add_out_argument,
+    add_quiet_argument,
+    add_seed_argument,
+)
 
 HELP = "train an RL baseline (PPO, SAC or TD3 of stable-baselines3) on generated roads, with held-out checks"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--algo", required=True, help="ppo, sac or td3")
+    parser.add_argument("--algo", required=True, choices=RL_ALGORITHMS, help="the algorithm")
     parser.add_argument(
-        "--timesteps", type=int, required=True, help="training budget: decisions, all cars summed"
+        "--timesteps",
+        type=int,
+        required=True,
+        metavar="N",
+        help="training budget: decisions, all cars summed",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the networks, exploration and roads (0)")
+    add_seed_argument(parser, "seed of the networks, exploration and roads")
+    add_out_argument(parser, "output directory: policy, curve, checkpoints")
     parser.add_argument(
-        "--out", type=Path, required=True, help="output directory: policy, curve, checkpoints"
+        "--n-envs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="cars simulated at once (default: tuned per algorithm)",
     )
     parser.add_argument(
-        "--n-envs", type=int, default=None, help="cars simulated at once (tuned default per algo)"
-    )
-    parser.add_argument(
-        "--action-repeat", type=int, default=None, help="physics steps of 0.02 s per decision (tuned default)"
+        "--action-repeat",
+        type=int,
+        default=None,
+        metavar="N",
+        help="physics steps of 0.02 s per decision (default: tuned per algorithm)",
     )
     parser.add_argument(
         "--normalize-obs",
-        choices=("fixed", "running", "none"),
+        choices=RL_NORMALIZATIONS,
         default=None,
-        help="observation normalisation",
+        help="observation normalisation (default: tuned per algorithm)",
     )
     parser.add_argument(
-        "--eval-roads", type=int, default=20, help="held-out 2 km roads checked (20; 0: none)"
+        "--eval-roads", type=int, default=20, metavar="N", help="held-out 2 km roads checked (0: none)"
     )
     parser.add_argument(
-        "--eval-every", type=int, default=None, help="samples between checks (timesteps / 20)"
+        "--eval-every",
+        type=int,
+        default=None,
+        metavar="N",
+        help="samples between checks (default: timesteps / 20)",
     )
     parser.add_argument(
-        "--checkpoint-every", type=int, default=None, help="samples between checkpoints (none)"
+        "--checkpoint-every",
+        type=int,
+        default=None,
+        metavar="N",
+        help="samples between checkpoints (default: none)",
     )
     parser.add_argument("--tensorboard", action="store_true", help="log to OUT/tensorboard")
     parser.add_argument("--overwrite", action="store_true", help="replace a policy already saved in OUT")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_quiet_argument(parser, "progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,9 +88,6 @@ def run(args: argparse.Namespace) -> int:
             progress=not args.quiet,
             overwrite=args.overwrite,
         )
-    except ValueError as error:
-        print(f"hcs-gym train-rl: error: {error}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print(f"interrupted: the checkpoints written so far are in {args.out}", file=sys.stderr)
         return 130

@@ -7,9 +7,9 @@ Two budgets (:data:`BUDGETS`):
   demonstrations - the models ``hcs-gym demo`` and ``experiments/hcs_fidelity.py`` train), its BC
   model on the same data sized to match, PPO and SAC with ``experiments/rl_baselines.py``'s budgets
   (1.2 M and 300 k samples: about 2.5 and 5 minutes of training on 2 cores) and the RL baselines'
-  tuned settings (:data:`agents.rl.DEFAULTS`); criteria on 20 unseen 2 km roads and the evaluation README's s-curve grid (radii
-  10-160 m x start speeds 10-40 m/s); sigma on the roads of the held-out recordings
-  (:mod:`agents.compare.scoring`).
+  tuned settings (:data:`agents.rl.DEFAULTS`); criteria on 20 unseen 2 km roads and the evaluation
+  README's s-curve grid (radii 10-160 m x start speeds 10-40 m/s); sigma on the roads of the held-out
+  recordings (:mod:`agents.compare.scoring`).
 * ``"tiny"`` - every step exercised in well under two minutes (the test's): one short perturbed
   demonstration recorded on the fly, one hidden unit, a few BC epochs, a few hundred RL samples with
   small networks; one short road, a 60 s time limit. Its models are not meant to drive well.

@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.compare.roster import KIND_NAMES, Entry
 from agents.compare.scoring import SimilarityScores, file_stem, summary_criteria
+from agents.compare.training import KIND_NAMES, Entry
 from hcs_gym.evaluation import EvaluationTable, StabilityProfile, Table
 
 BASELINE_KINDS = ("bc", "ppo", "sac", "td3")

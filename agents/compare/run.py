@@ -18,7 +18,14 @@ from typing import Any
 from agents.compare.budget import Budget, budget_named
 from agents.compare.recipes import check_preset
 from agents.compare.report import Verdict, comparison_table, display_columns, save_report, thesis_verdicts
-from agents.compare.roster import (
+from agents.compare.scoring import (
+    SimilarityScores,
+    comparison_roads,
+    criteria_tables,
+    similarity_scores,
+    stability_profiles,
+)
+from agents.compare.training import (
     Entry,
     ModelCache,
     ModelSource,
@@ -27,13 +34,6 @@ from agents.compare.roster import (
     imitation_entries,
     rl_entries,
     scripted_entries,
-)
-from agents.compare.scoring import (
-    SimilarityScores,
-    comparison_roads,
-    criteria_tables,
-    similarity_scores,
-    stability_profiles,
 )
 from agents.rl.settings import check_algorithm, check_positive_int
 from agents.scripted import PRESETS
@@ -199,7 +199,7 @@ def compare(
     files = save_report(
         out, table, verdicts, humans, similarity.ceiling, entries, stability_dir, command, notes
     )
-    from hcs_gym.similarity_study.study import save_matrix
+    from hcs_gym.similarity_study.table3 import save_matrix
 
     files += save_matrix(similarity.matrix, out)
     return ComparisonResult(

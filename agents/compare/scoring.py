@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.compare.roster import Entry
+from agents.compare.training import Entry
 from hcs_gym.evaluation import EvaluationTable, StabilityProfile, evaluate, stability_profile
 from hcs_gym.similarity import SimilarityMatrix
 from hcs_gym.similarity_study import (
@@ -44,7 +44,7 @@ from hcs_gym.similarity_study import (
     roll_out,
     similarity_table,
 )
-from hcs_gym.similarity_study.study import scorable, study_groups, study_similarity
+from hcs_gym.similarity_study.table3 import scorable, study_groups, study_similarity
 
 MEAN_CRITERIA = (
     "average_speed_mps",

@@ -8,7 +8,6 @@
 * :mod:`~hcs_gym.recording.replayer` — open-loop :func:`replay` with the largest differences.
 * :mod:`~hcs_gym.recording.keyboard` — keyboard/gamepad → command, as pure functions.
 * :mod:`~hcs_gym.recording.session` — a person driving in the window (``hcs-gym drive``).
-* :mod:`~hcs_gym.recording.cli_args` — the options ``hcs-gym record`` and ``drive`` share.
 
 Plain Minari reads every dataset written here: ``minari.MinariDataset("PATH/data")``, or
 ``minari.load_dataset("NAME-v0")`` with ``MINARI_DATASETS_PATH`` set to the directory holding

@@ -6,14 +6,14 @@ the driver-classification experiment (sigma against a Bayes classifier on aggreg
 * :mod:`~hcs_gym.similarity_study.rollouts` - :func:`roll_out` any SB3-style policy on the roads of
   recorded runs (:func:`drives_like`) or on seeded random roads (:func:`random_drives`);
   :func:`model_rollouts` rolls out each driver's model where :func:`model_drives` says.
-* :mod:`~hcs_gym.similarity_study.study` - :func:`similarity_table` (Table 3), :func:`ceiling_table`,
+* :mod:`~hcs_gym.similarity_study.table3` - :func:`similarity_table` (Table 3), :func:`ceiling_table`,
   :func:`fidelity_table`, :func:`similarity_ceiling`, :func:`rollouts_table`, :func:`study_similarity`
   (the settings).
 * :mod:`~hcs_gym.similarity_study.aggregate` - per-window aggregate statistics of driving.
 * :mod:`~hcs_gym.similarity_study.bayes` - :class:`GaussianBayesClassifier` (equal priors).
 * :mod:`~hcs_gym.similarity_study.classification` - :func:`classify_by_similarity`,
   :func:`classify_by_aggregates`, :class:`Classification` (accuracy, confusion), :func:`closest_pair`.
-* :mod:`~hcs_gym.similarity_study.experiment` - :func:`run_study` -> :class:`StudyResult`.
+* :mod:`~hcs_gym.similarity_study.pipeline` - :func:`run_study` -> :class:`StudyResult`.
 * :mod:`~hcs_gym.similarity_study.report` - :func:`format_study`, :func:`save_study` (CSV, PNG, Markdown).
 
 Like the rest of ``hcs_gym`` it imports no agent: models come in as SB3-style policies.
@@ -27,7 +27,7 @@ from hcs_gym.similarity_study.classification import (
     classify_by_similarity,
     closest_pair,
 )
-from hcs_gym.similarity_study.experiment import StudyResult, default_bayes_classifiers, run_study
+from hcs_gym.similarity_study.pipeline import StudyResult, default_bayes_classifiers, run_study
 from hcs_gym.similarity_study.report import classification_markdown, format_study, save_study
 from hcs_gym.similarity_study.rollouts import (
     Drive,
@@ -38,7 +38,7 @@ from hcs_gym.similarity_study.rollouts import (
     roll_out,
 )
 from hcs_gym.similarity_study.runs import Run, check_same_step, group_by_driver, load_driver_runs, load_runs
-from hcs_gym.similarity_study.study import (
+from hcs_gym.similarity_study.table3 import (
     STUDY_CODEBOOK_SIZE,
     ceiling_table,
     fidelity_table,

@@ -35,7 +35,7 @@ from hcs_gym.similarity import StochasticSimilarity
 from hcs_gym.similarity_study.aggregate import DEFAULT_WINDOW_S, window_features
 from hcs_gym.similarity_study.bayes import GaussianBayesClassifier
 from hcs_gym.similarity_study.runs import Run, RunGroups, check_same_step
-from hcs_gym.similarity_study.study import study_similarity
+from hcs_gym.similarity_study.table3 import study_similarity
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,7 +166,7 @@ def classify_by_similarity(
     """Assign every held-out run to the reference of highest sigma (module docstring).
 
     ``similarity`` carries the settings (frame, codebook size, HMM states, restarts, random_state);
-    default: :func:`~hcs_gym.similarity_study.study.study_similarity`.
+    default: :func:`~hcs_gym.similarity_study.table3.study_similarity`.
     """
     check_runs(references, held_out)
     similarity = study_similarity() if similarity is None else similarity

@@ -1,4 +1,4 @@
-"""Print and save a :class:`~hcs_gym.similarity_study.experiment.StudyResult`.
+"""Print and save a :class:`~hcs_gym.similarity_study.pipeline.StudyResult`.
 
 Files under the output directory (``runs/similarity`` for ``hcs-gym similarity``):
 
@@ -23,8 +23,8 @@ import numpy as np
 
 from hcs_gym.evaluation.table import Table, markdown_table
 from hcs_gym.similarity_study.classification import Classification
-from hcs_gym.similarity_study.experiment import StudyResult
-from hcs_gym.similarity_study.study import save_matrix
+from hcs_gym.similarity_study.pipeline import StudyResult
+from hcs_gym.similarity_study.table3 import save_matrix
 
 
 def accuracy_table(result: StudyResult) -> Table:

@@ -25,7 +25,7 @@ import numpy as np
 from hcs_gym.env import STATE_SLICE
 from hcs_gym.evaluation import INVALID_ACTION
 from hcs_gym.similarity_study.runs import Run, RunGroups
-from hcs_gym.similarity_study.study import model_label
+from hcs_gym.similarity_study.table3 import model_label
 
 
 @dataclass(frozen=True)

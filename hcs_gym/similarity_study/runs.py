@@ -2,8 +2,9 @@
 
 A :class:`Run` is what every part of the study consumes: the (T, 5) trajectory (states v_xi, v_eta
 in m/s, yaw rate in rad/s, then the applied commands delta in rad and P_f in N, as
-:func:`hcs_gym.recording.load` returns them), its step period ``dt_s``, who drove it, the road and where it came from. Having
-``states`` and ``commands`` it is a trajectory for :mod:`hcs_gym.similarity` as it is.
+:func:`hcs_gym.recording.load` returns them), its step period ``dt_s``, who drove it, the road and
+where it came from. Having ``states`` and ``commands`` it is a trajectory for
+:mod:`hcs_gym.similarity` as it is.
 
 :func:`load_driver_runs` reads recorded datasets (:func:`hcs_gym.recording.load`) and groups their
 episodes by the driver named in each episode's metadata, keeping the order of first appearance.

@@ -23,7 +23,7 @@ from hcs_gym.similarity_study.classification import (
     closest_pair,
 )
 from hcs_gym.similarity_study.runs import RunGroups
-from hcs_gym.similarity_study.study import (
+from hcs_gym.similarity_study.table3 import (
     fidelity_table,
     rollouts_table,
     scorable,
@@ -45,11 +45,11 @@ class StudyResult:
 
     Attributes:
         drivers: the drivers with references, in order.
-        matrix: sigma between every group (:func:`~hcs_gym.similarity_study.study.similarity_table`).
+        matrix: sigma between every group (:func:`~hcs_gym.similarity_study.table3.similarity_table`).
         fidelity: per driver ceiling, own-model sigma and the best other model
-            (:func:`~hcs_gym.similarity_study.study.fidelity_table`).
+            (:func:`~hcs_gym.similarity_study.table3.fidelity_table`).
         rollouts: per model rollout its road, end reason and speed
-            (:func:`~hcs_gym.similarity_study.study.rollouts_table`; None without models).
+            (:func:`~hcs_gym.similarity_study.table3.rollouts_table`; None without models).
         classifications: similarity first, then each Bayes classifier (empty without held-out runs).
         pair: the matched pair the classifications are also restricted to (None without held-out runs).
     """
@@ -87,7 +87,7 @@ def run_study(
         models: driver -> rollouts of that driver's model (``"<driver>'s HCS model"`` in the matrix);
             rollouts too short to train an HMM (a model that left the road at once) are listed in
             ``rollouts`` but not scored, and a model without a scorable rollout is not in the matrix.
-        similarity: settings of sigma (default :func:`~hcs_gym.similarity_study.study.study_similarity`).
+        similarity: settings of sigma (default :func:`~hcs_gym.similarity_study.table3.study_similarity`).
         bayes: the Bayes classifiers to report (default :func:`default_bayes_classifiers`).
         window_s: window of the aggregate statistics, s.
         pair: two drivers to restrict the classification to (default: :func:`closest_pair`).
