@@ -4,9 +4,10 @@ For every preset of :mod:`agents.scripted`, its HCS model is made by the one rec
 (:mod:`agents.compare.recipes`: ``preset_agent`` trained on ``shipped_demonstrations`` - the shipped
 clean runs on roads 100-102 and the perturbed run from rest on road 103; n_s = n_c = 2, tau = 1,
 delay = the driver's control delay, 10 hidden units at most, the steering deadband
-:func:`agents.imitation.hcs.steer_deadband` reads off the demonstrations). The delay is the preset's
-``delay_steps``; the notes also show the delay :func:`agents.imitation.hcs.reaction_delay` reads off the
-recordings (the article's "determined experimentally"), which agrees for every preset. Then:
+:func:`agents.imitation.demonstrations.steer_deadband` reads off the demonstrations). The delay is the
+preset's ``delay_steps``; the notes also show the delay
+:func:`agents.imitation.demonstrations.reaction_delay` reads off the recordings (the article's
+"determined experimentally"), which agrees for every preset. Then:
 
 * **completion / speed**: :func:`hcs_gym.evaluation.evaluate` on ``--roads`` unseen generated 2 km
   roads (random roads ``--road-seed`` ...; default 20 roads from 5000): share of ``road_end``
@@ -44,7 +45,8 @@ from agents.compare.recipes import (
     preset_representation,
     shipped_demonstrations,
 )
-from agents.imitation.hcs import HCSAgent, reaction_delay
+from agents.imitation.demonstrations import reaction_delay
+from agents.imitation.hcs import HCSAgent
 from agents.scripted import PRESETS, HumanLikeDriver, preset
 from hcs_gym.evaluation import evaluate
 from hcs_gym.similarity_study import (

@@ -52,6 +52,7 @@ import gymnasium as gym
 import numpy as np
 
 from hcs_gym import ENV_ID
+from hcs_gym.checks import check_non_negative_int, check_positive_int
 from hcs_gym.env import (
     COMMAND_SLICE,
     DT_S,
@@ -119,10 +120,8 @@ class InputRepresentation:
 
     def __post_init__(self) -> None:
         for name, low in (("n_s", 0), ("n_c", 0), ("n_r", 1), ("tau", 1), ("delay", 0)):
-            value = getattr(self, name)
-            if not isinstance(value, int | np.integer) or isinstance(value, bool) or value < low:
-                raise ValueError(f"InputRepresentation {name} must be an integer >= {low}, got {value!r}")
-            object.__setattr__(self, name, int(value))
+            check = check_positive_int if low == 1 else check_non_negative_int
+            object.__setattr__(self, name, check(getattr(self, name), f"InputRepresentation {name}"))
         road_point_indices(self.n_r)  # checks n_r <= 15
 
     # -- sizes and timing -------------------------------------------------------------------------

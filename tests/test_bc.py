@@ -22,7 +22,8 @@ from agents.imitation.bc import (
     matched_hidden_layers,
 )
 from agents.imitation.dagger import dagger, expert_for
-from agents.imitation.hcs import HCSAgent, load_episodes, steer_deadband, training_set
+from agents.imitation.demonstrations import load_episodes, steer_deadband, training_set
+from agents.imitation.hcs import HCSAgent
 from agents.imitation.policy import COMMAND_HIGH, COMMAND_LOW
 from agents.scripted import PRESETS, preset
 from hcs_gym.recording import DriverInfo, Perturbation, record

@@ -64,7 +64,7 @@ def test_other_format_version_names_both_versions_and_the_file(fitted, tmp_path:
 
 def test_damaged_or_foreign_files_are_named(fitted, tmp_path: Path) -> None:
     model, _ = fitted
-    with pytest.raises(ModelFileError, match=r"missing\.npz: no such model file"):
+    with pytest.raises(ModelFileError, match=r"missing\.npz: no such cascade model file"):
         CascadeRegressor.load(tmp_path / "missing.npz")
     (tmp_path / "garbage.npz").write_bytes(b"not a zip file")
     with pytest.raises(ModelFileError, match=r"garbage\.npz: not a readable"):

@@ -15,9 +15,11 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import hcs_gym
+from agents.cascade.regressor import ARRAYS as CASCADE_ARRAYS
 from agents.cli import main
 from agents.imitation.dagger import dagger, expert_for, road_starts, shadowed_rollouts
-from agents.imitation.hcs import HCSAgent, HCSModelFileError, steer_deadband
+from agents.imitation.demonstrations import steer_deadband
+from agents.imitation.hcs import FORMAT_VERSION, HCSAgent, HCSModelFileError
 from agents.scripted import PRESETS, preset
 from hcs_gym.recording import DriverInfo, Perturbation, load, record
 from hcs_gym.recording.recorder import random_road_options
@@ -131,7 +133,8 @@ def test_save_and_load_give_identical_rollouts(stan_model, tmp_path):
     _, after, _ = _drive(loaded, 11, 300.0)
     assert np.array_equal(before, after)
     with zipfile.ZipFile(path) as archive:  # the file holds only numeric arrays and JSON text
-        assert sorted(archive.namelist()) == ["cascade.npy", "header.npy"]
+        expected = ["header.npy", *(f"cascade/{name}.npy" for name in CASCADE_ARRAYS)]
+        assert sorted(archive.namelist()) == sorted(expected)
 
 
 def test_open_loop_rms_is_reported_per_output(stan_model, stan_recordings):
@@ -191,19 +194,18 @@ def test_train_and_rollout_commands(stan_recordings, tmp_path, capsys):
 # --- bad input -----------------------------------------------------------------------------------
 def _rewrite(source: Path, target: Path, header_change: dict) -> Path:
     with np.load(source, allow_pickle=False) as data:
-        header = json.loads(str(data["header"]))
-        cascade = data["cascade"]
+        arrays = {name: data[name] for name in data.files}
+    header = json.loads(str(arrays.pop("header")))
     header.update(header_change)
-    np.savez(target, header=np.array(json.dumps(header)), cascade=cascade)
+    np.savez(target, header=np.array(json.dumps(header)), **arrays)
     return target
 
 
 def test_model_files_of_another_version_or_damaged_are_errors_naming_them(stan_model, tmp_path):
     good = stan_model.save(tmp_path / "good.npz")
     newer = _rewrite(good, tmp_path / "newer.npz", {"format_version": 99})
-    with pytest.raises(
-        HCSModelFileError, match=r"newer\.npz: HCS model format version 99.*reads format version 1"
-    ):
+    newer_message = rf"newer\.npz: HCS model format version 99.*reads format version {FORMAT_VERSION}"
+    with pytest.raises(HCSModelFileError, match=newer_message):
         HCSAgent.load(newer)
     other = _rewrite(good, tmp_path / "other.npz", {"format": "something-else"})
     with pytest.raises(HCSModelFileError, match=r"other\.npz: not an? HCS model file"):
@@ -222,6 +224,20 @@ def test_model_files_of_another_version_or_damaged_are_errors_naming_them(stan_m
     with pytest.raises(HCSModelFileError, match=r"wrong\.npz: the network has 40 inputs.*needs 20 inputs"):
         HCSAgent.load(wrong_size)
     assert isinstance(HCSModelFileError("x"), ValueError)
+
+
+def test_the_network_is_stored_as_arrays_under_its_prefix(stan_model, tmp_path):
+    good = stan_model.save(tmp_path / "good.npz")
+    with np.load(good, allow_pickle=False) as data:
+        names = set(data.files)
+        header = json.loads(str(data["header"]))
+    assert {"cascade/hidden_weights", "cascade/output_weights", "cascade/input_mean"} <= names
+    assert header["cascade"]["n_features_in"] == STAN_REPRESENTATION.n_inputs
+    with np.load(good, allow_pickle=False) as data:
+        cut = {name: data[name] for name in data.files if name != "cascade/output_weights"}
+    np.savez(tmp_path / "cut.npz", **cut)
+    with pytest.raises(HCSModelFileError, match=r"cut\.npz: damaged network inside the HCS model"):
+        HCSAgent.load(tmp_path / "cut.npz")
 
 
 def test_a_failed_save_keeps_the_existing_file(stan_model, tmp_path):

@@ -10,12 +10,13 @@ The article's "Cascade Neural Network Architecture", "Variable Activation Functi
     model.save("model.npz"); CascadeRegressor.load("model.npz")
 """
 
-from agents.cascade.errors import KalmanDivergenceError, ModelFileError, NotFittedError
-from agents.cascade.io import FORMAT_VERSION, load_model, save_model
+from agents.cascade.errors import KalmanDivergenceError
 from agents.cascade.ndekf import NDEKFTrainer
 from agents.cascade.network import CascadeNetwork, n_weights
 from agents.cascade.quickprop import QuickpropTrainer
-from agents.cascade.regressor import CascadeRegressor
+from agents.cascade.regressor import FORMAT_VERSION, CascadeRegressor
+from hcs_gym.checks import NotFittedError
+from hcs_gym.files import ModelFileError
 
 __all__ = [
     "FORMAT_VERSION",
@@ -26,7 +27,5 @@ __all__ = [
     "NDEKFTrainer",
     "NotFittedError",
     "QuickpropTrainer",
-    "load_model",
     "n_weights",
-    "save_model",
 ]

@@ -1,10 +1,7 @@
-"""Exceptions raised by :mod:`agents.cascade`."""
+"""Exceptions raised by :mod:`agents.cascade` (the not-fitted and model-file errors are
+:class:`hcs_gym.checks.NotFittedError` and :class:`hcs_gym.files.ModelFileError`, shared by every model)."""
 
 from __future__ import annotations
-
-
-class NotFittedError(RuntimeError):
-    """A model was used (``predict``, ``save``, ...) before ``fit`` or ``load``."""
 
 
 class KalmanDivergenceError(FloatingPointError):
@@ -13,7 +10,3 @@ class KalmanDivergenceError(FloatingPointError):
     Raised instead of returning weights that would give NaN or meaningless predictions; the
     message names the training phase, the unit and the epoch, and suggests the usual remedies.
     """
-
-
-class ModelFileError(ValueError):
-    """A saved model file is missing, damaged, or of another format version."""

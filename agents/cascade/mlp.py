@@ -22,11 +22,11 @@ from typing import Any
 
 import numpy as np
 
-from agents.cascade.errors import NotFittedError
 from agents.cascade.plateau import Plateau
 from agents.cascade.quickprop import QuickpropState, quickprop_step
 from agents.cascade.scaling import Standardizer
 from agents.cascade.validation import as_matrix, check_columns, check_same_rows
+from hcs_gym.checks import NotFittedError
 
 
 def mlp_n_params(n_inputs: int, hidden_layers: Sequence[int], n_outputs: int) -> int:

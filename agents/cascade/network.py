@@ -10,6 +10,10 @@ Layout, on standardised inputs x (n_x values) and outputs:
 * output j is linear: ``y_j = W[j] . feature`` (n_i + n_h weights).
 
 So the network has ``n_o n_i + n_h (n_i + n_o) + n_h (n_h - 1) / 2`` weights, eq. (1).
+
+Stored (:meth:`CascadeNetwork.to_arrays`) as ``hidden_weights`` (every hidden unit's input weights,
+concatenated in installation order), ``hidden_sizes`` (each unit's fan-in) and ``output_weights``
+(n_o, n_i + n_h); the activations are names, kept in the model file's JSON header.
 """
 
 from __future__ import annotations
@@ -72,6 +76,36 @@ class CascadeNetwork:
         del self.hidden_weights[n_hidden:]
         del self.hidden_activations[n_hidden:]
         self.output_weights = output_weights.copy()
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """The weights as named arrays (module docstring), for :mod:`hcs_gym.files`."""
+        weights = self.hidden_weights
+        return {
+            "hidden_weights": np.concatenate(weights) if weights else np.zeros(0),
+            "hidden_sizes": np.array([w.shape[0] for w in weights], dtype=np.int64),
+            "output_weights": self.output_weights,
+        }
+
+    @classmethod
+    def from_arrays(
+        cls, n_inputs: int, n_outputs: int, activations: list[str], arrays: dict[str, np.ndarray]
+    ) -> CascadeNetwork:
+        """The network :meth:`to_arrays` stored; ValueError (KeyError for a missing array) when the
+        arrays or activations do not fit a cascade of ``n_inputs`` inputs and ``n_outputs`` outputs."""
+        sizes = np.asarray(arrays["hidden_sizes"]).astype(np.int64)
+        hidden, output = np.asarray(arrays["hidden_weights"]), np.asarray(arrays["output_weights"])
+        if not np.array_equal(sizes, 1 + n_inputs + np.arange(sizes.shape[0])) or hidden.shape != (
+            int(sizes.sum()),
+        ):
+            raise ValueError("hidden unit weights do not match the cascade layout")
+        if len(activations) != sizes.shape[0]:
+            raise ValueError("one activation per hidden unit expected")
+        for name in activations:
+            activation_code(name)
+        if output.shape != (n_outputs, 1 + n_inputs + sizes.shape[0]):
+            raise ValueError(f"output weights have shape {output.shape}")
+        split = np.split(hidden.astype(np.float64), np.cumsum(sizes)[:-1]) if sizes.shape[0] else []
+        return cls(n_inputs, n_outputs, list(split), list(activations), output.astype(np.float64))
 
     def features(self, x: np.ndarray) -> np.ndarray:
         """Feature matrix (N, n_i + n_h) of standardised inputs x (N, n_x)."""

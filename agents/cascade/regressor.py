@@ -20,14 +20,20 @@ squared e_RMS / target standard deviation), which does not depend on the outputs
 An epoch is one pass over the training patterns, however many candidates train during it;
 ``n_epochs_`` counts every pass of the linear phase, every candidate phase and every output
 retraining (the article's Table 1 count), including those of units a patience stop discarded.
+
+Model files (:mod:`hcs_gym.files`, format ``hcs-gym/cascade-regressor`` version 1): the JSON header
+holds the constructor parameters, the fitted trainer, the activations and the training history; the
+arrays are the network's (:meth:`CascadeNetwork.to_arrays`) and the standardisers' ``input_mean``,
+``input_scale``, ``output_mean``, ``output_scale``. :meth:`CascadeRegressor.to_arrays` gives both, so
+another model's file can hold a cascade too.
 """
 
 from __future__ import annotations
 
 import inspect
 import os
-from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numba
@@ -35,18 +41,41 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from agents.cascade.activations import candidate_activations, pool_codes, resolve_menu
-from agents.cascade.errors import NotFittedError
 from agents.cascade.ndekf import NDEKFTrainer
 from agents.cascade.network import CascadeNetwork, bias_and_inputs, unit_values
 from agents.cascade.quickprop import QuickpropTrainer
 from agents.cascade.scaling import Standardizer
 from agents.cascade.validation import as_matrix, check_columns, check_same_rows
+from hcs_gym.checks import NotFittedError, check_non_negative_int, check_positive_int, is_integer
+from hcs_gym.files import ModelFileError, read_model_file, write_model_file
 
 Trainer = NDEKFTrainer | QuickpropTrainer
 _TRAINERS: dict[str, type[NDEKFTrainer] | type[QuickpropTrainer]] = {
     "ndekf": NDEKFTrainer,
     "quickprop": QuickpropTrainer,
 }
+FORMAT_NAME = "hcs-gym/cascade-regressor"
+FORMAT_VERSION = 1
+_SCALER_ARRAYS = ("input_mean", "input_scale", "output_mean", "output_scale")
+ARRAYS = ("hidden_weights", "hidden_sizes", "output_weights", *_SCALER_ARRAYS)
+"""The arrays of a cascade model file (module docstring)."""
+
+
+def _trainer_to_json(trainer: str | Trainer) -> str | dict[str, Any]:
+    if isinstance(trainer, str):
+        return trainer
+    name = "ndekf" if isinstance(trainer, NDEKFTrainer) else "quickprop"
+    return {"name": name, **asdict(trainer)}
+
+
+def _trainer_from_json(value: str | dict[str, Any]) -> str | Trainer:
+    if isinstance(value, str):
+        return value
+    fields = dict(value)
+    name = fields.pop("name")
+    if name not in _TRAINERS:
+        raise ValueError(f"unknown trainer {name!r}")
+    return _TRAINERS[name](**fields)
 
 
 @dataclass
@@ -136,13 +165,9 @@ class CascadeRegressor:
 
     # fitting --------------------------------------------------------------------------------
     def _check_params(self) -> tuple[tuple[str, ...], Trainer]:
-        if not isinstance(self.max_hidden_units, int | np.integer) or self.max_hidden_units < 0:
-            raise ValueError(f"max_hidden_units must be an integer >= 0, got {self.max_hidden_units!r}")
-        if not isinstance(self.n_candidates, int | np.integer) or self.n_candidates < 1:
-            raise ValueError(f"n_candidates must be an integer >= 1, got {self.n_candidates!r}")
-        if self.patience is not None and (
-            not isinstance(self.patience, int | np.integer) or self.patience < 1
-        ):
+        check_non_negative_int(self.max_hidden_units, "max_hidden_units")
+        check_positive_int(self.n_candidates, "n_candidates")
+        if self.patience is not None and (not is_integer(self.patience) or self.patience < 1):
             raise ValueError(f"patience must be None or an integer >= 1, got {self.patience!r}")
         if not np.isfinite(self.tolerance) or self.tolerance < 0.0:
             raise ValueError(f"tolerance must be a finite number >= 0, got {self.tolerance!r}")
@@ -295,16 +320,70 @@ class CascadeRegressor:
         return outputs[:, 0] if self._y_was_vector else outputs
 
     # persistence ----------------------------------------------------------------------------
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the fitted model to ``path`` (.npz with a JSON header; no pickle)."""
-        from agents.cascade.io import save_model
-
+    def to_arrays(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """(JSON-able header fields, named arrays) of the fitted model (module docstring)."""
         self._check_fitted("save")
-        save_model(self, path)
+        params = self.get_params()
+        params["trainer"] = _trainer_to_json(params["trainer"])
+        if not isinstance(params["activations"], str):
+            params["activations"] = list(params["activations"])
+        if params["random_state"] is not None:
+            params["random_state"] = int(params["random_state"])
+        header = {
+            "params": params,
+            "trainer_fitted": _trainer_to_json(self.trainer_),
+            "n_features_in": int(self.n_features_in_),
+            "n_outputs": int(self.n_outputs_),
+            "y_was_vector": bool(self._y_was_vector),
+            "hidden_activations": list(self.network_.hidden_activations),
+            "n_epochs": int(self.n_epochs_),
+            "history": self.history_,
+        }
+        arrays = {
+            **self.network_.to_arrays(),
+            "input_mean": self.input_scaler_.mean,
+            "input_scale": self.input_scaler_.scale,
+            "output_mean": self.output_scaler_.mean,
+            "output_scale": self.output_scaler_.scale,
+        }
+        return header, arrays
+
+    @classmethod
+    def from_arrays(cls, header: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> CascadeRegressor:
+        """The fitted model :meth:`to_arrays` described; KeyError, TypeError or ValueError when the
+        header or the arrays are incomplete or do not fit together."""
+        params = dict(header["params"])
+        params["trainer"] = _trainer_from_json(params["trainer"])
+        model = cls(**params)
+        n_inputs, n_outputs = int(header["n_features_in"]), int(header["n_outputs"])
+        activations = [str(name) for name in header["hidden_activations"]]
+        network = CascadeNetwork.from_arrays(n_inputs, n_outputs, activations, dict(arrays))
+        model.network_ = network
+        model.input_scaler_ = Standardizer(arrays["input_mean"], arrays["input_scale"])
+        model.output_scaler_ = Standardizer(arrays["output_mean"], arrays["output_scale"])
+        model.history_ = header["history"]
+        model.n_epochs_ = int(header["n_epochs"])
+        model.n_hidden_units_ = network.n_hidden
+        model.n_weights_ = network.n_weights
+        model.n_features_in_ = n_inputs
+        model.n_outputs_ = n_outputs
+        model.trainer_ = _trainer_from_json(header["trainer_fitted"])
+        model._y_was_vector = bool(header["y_was_vector"])
+        return model
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the fitted model to ``path`` (:mod:`hcs_gym.files`: .npz with a JSON header, no pickle,
+        written beside and renamed, so a failed save leaves an existing file intact)."""
+        header, arrays = self.to_arrays()
+        write_model_file(path, FORMAT_NAME, FORMAT_VERSION, header, arrays)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> CascadeRegressor:
-        """Read a model written by :meth:`save`; a wrong or damaged file raises ModelFileError."""
-        from agents.cascade.io import load_model
-
-        return load_model(path)
+        """Read a model written by :meth:`save`; a wrong or damaged file raises ModelFileError naming it."""
+        header, arrays = read_model_file(
+            path, FORMAT_NAME, FORMAT_VERSION, ModelFileError, "cascade model", required=ARRAYS
+        )
+        try:
+            return cls.from_arrays(header, arrays)
+        except (KeyError, TypeError, ValueError) as error:
+            raise ModelFileError(f"{path}: damaged cascade model file ({error!r})") from error

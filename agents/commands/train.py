@@ -93,7 +93,7 @@ def fit_and_save(agent: Any, args: argparse.Namespace) -> None:
     """Fit ``agent`` (an HCSAgent or BCAgent) on ``args.recordings`` - by ``args.dagger_rounds`` of
     expert relabelling when > 0 - and save it to ``args.out``; ValueError on bad input."""
     from agents.imitation.dagger import dagger, expert_for
-    from agents.imitation.hcs import load_episodes
+    from agents.imitation.demonstrations import load_episodes
 
     if args.dagger_rounds < 0:
         raise ValueError(f"--dagger-rounds must be >= 0, got {args.dagger_rounds}")

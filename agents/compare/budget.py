@@ -22,7 +22,8 @@ from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
-from agents.rl.settings import check_algorithm, check_positive_int
+from agents.rl.settings import check_algorithm
+from hcs_gym.checks import check_non_negative_int, check_positive_int
 
 
 @dataclass(frozen=True)
@@ -65,12 +66,7 @@ class Budget:
                 check_positive_int(getattr(self, name), f"budget {name}")
         for name in ("hcs_candidates", "bc_max_epochs", "n_roads"):
             check_positive_int(getattr(self, name), f"budget {name}")
-        if (
-            isinstance(self.rl_eval_roads, bool)
-            or not isinstance(self.rl_eval_roads, int)
-            or self.rl_eval_roads < 0
-        ):
-            raise ValueError(f"budget rl_eval_roads must be an integer >= 0, got {self.rl_eval_roads!r}")
+        check_non_negative_int(self.rl_eval_roads, "budget rl_eval_roads")
         for name in ("demonstration_road_m", "road_length_m"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and 0.0 < value < float("inf")):

@@ -8,14 +8,15 @@ used for the HCS model and, unchanged, for the BC model of the same driver:
   random roads 100, 101, ... with held command pulses injected (DART; 0.01 rad / 800 N, held 1 s,
   on half the windows), the driver's intended command stored as the training target;
 * representation: n_s = n_c = 2, all 15 road points, tau = 1 (a decision every step), delay = the
-  preset's known control delay ``delay_steps`` (which :func:`agents.imitation.hcs.reaction_delay` recovers
-  exactly from each preset's shipped recordings);
+  preset's known control delay ``delay_steps`` (which
+  :func:`agents.imitation.demonstrations.reaction_delay` recovers exactly from each preset's shipped
+  recordings);
 * the HCS model (:func:`preset_agent`): at most :data:`HIDDEN_UNITS` hidden units, and the
   steering deadband read off its demonstrations (``steer_deadband_rad="auto"``,
-  :func:`agents.imitation.hcs.steer_deadband`: 0 for the smooth presets, ~0.012 rad for oliver, ~0.006 for
-  tim) - it brings the abrupt drivers' models much closer to them in sigma (oliver 0.37 -> 0.55,
-  tim 0.59 -> 0.83 of the ceiling), free for tim, at some cost in oliver's completion over training
-  seeds (README, "Fidelity benchmark").
+  :func:`agents.imitation.demonstrations.steer_deadband`: 0 for the smooth presets, ~0.012 rad for
+  oliver, ~0.006 for tim) - it brings the abrupt drivers' models much closer to them in sigma
+  (oliver 0.37 -> 0.55, tim 0.59 -> 0.83 of the ceiling), free for tim, at some cost in oliver's
+  completion over training seeds (README, "Fidelity benchmark").
 
 :func:`shipped_demonstrations` names the shipped datasets the same models train on without recording
 anything (``hcs-gym demo``, ``experiments/hcs_fidelity.py``): the preset's clean training runs (roads

@@ -35,8 +35,9 @@ from agents.compare.scoring import (
     similarity_scores,
     stability_profiles,
 )
-from agents.rl.settings import check_algorithm, check_positive_int
+from agents.rl.settings import check_algorithm
 from agents.scripted import PRESETS
+from hcs_gym.checks import check_positive_int, check_seeds
 from hcs_gym.evaluation import EvaluationTable, StabilityProfile, Table
 
 RECORDINGS_DIR = Path(__file__).resolve().parents[2] / "recordings"
@@ -74,13 +75,6 @@ def _distinct(values: Sequence[Any], what: str) -> list[Any]:
     if len(set(values)) != len(values):
         raise ValueError(f"{what} are repeated: {values}")
     return values
-
-
-def _check_seeds(seeds: Sequence[int]) -> list[int]:
-    seeds = _distinct(seeds, "seeds")
-    if not seeds or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in seeds):
-        raise ValueError(f"seeds must be one or more integers >= 0, got {seeds}")
-    return seeds
 
 
 def compare(
@@ -132,7 +126,7 @@ def compare(
     absent = [p for p in presets if p not in humans]
     if absent:
         raise ValueError(f"presets {absent} are compared but not among the human references {humans}")
-    seeds = _check_seeds(seeds)
+    seeds = check_seeds(_distinct(seeds, "seeds"))
     algos = [check_algorithm(a) for a in _distinct(rl_algos, "RL algorithms")]
     plan = budget_named(budget)
     if timesteps is not None:

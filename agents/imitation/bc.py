@@ -4,13 +4,14 @@ The article's baseline for cascade networks is "comparably sized multi-layer fee
 networks" (Table 2). :class:`BCAgent` is that comparison for driving: a fully connected network
 (PyTorch, CPU) from the eq. (11), (32)-(35) input vector of a
 :class:`~hcs_gym.representation.InputRepresentation` to the command, trained by plain regression on
-the training pairs the HCS agent uses (:func:`agents.imitation.hcs.training_set`: the driver's *intended*
-command as the target when a recording carries perturbations, the applied commands in the inputs),
+the training pairs the HCS agent uses (:func:`agents.imitation.demonstrations.training_set`: the
+driver's *intended* command as the target when a recording carries perturbations, the applied
+commands in the inputs),
 and driven with the HCS agent's timing (:class:`agents.imitation.policy.DecisionSchedule`: decisions
 every tau steps, held, landing ``delay`` steps later, the history buffer in SB3's ``state``).
 Expert relabelling works unchanged: :func:`agents.imitation.dagger.dagger` accepts a BCAgent. The HCS
 agent's steering deadband is available too (``steer_deadband_rad``, default 0: none; ``"auto"`` reads
-it off the training episodes by :func:`agents.imitation.hcs.steer_deadband`; applied by
+it off the training episodes by :func:`agents.imitation.demonstrations.steer_deadband`; applied by
 :func:`agents.imitation.policy.hold_small_steering`), so the two networks can be compared with the same
 output rule.
 
@@ -35,7 +36,7 @@ measure memory, not generalisation) - keeping the weights of the best validation
 after ``patience`` epochs without improvement or at ``max_epochs``. Everything is seeded by
 ``random_state`` (PyTorch's global generator is forked, not disturbed) and uses one thread.
 
-Model files are one ``.npz`` read with ``allow_pickle=False`` (:mod:`agents.model_files`): a JSON
+Model files are one ``.npz`` read with ``allow_pickle=False`` (:mod:`hcs_gym.files`): a JSON
 header (format ``hcs-gym/bc-agent`` version 1, the representation, the parameters, the layer sizes,
 a training summary) and the network's state_dict tensors and standardisation statistics as arrays.
 """
@@ -58,17 +59,17 @@ import hcs_gym
 from agents.cascade import ModelFileError, n_weights
 from agents.cascade.mlp import mlp_n_params
 from agents.cascade.scaling import Standardizer
-from agents.imitation.hcs import (
+from agents.imitation.demonstrations import (
     EpisodeSource,
-    RepresentationPolicy,
+    driver_name,
     load_episodes,
     steer_deadband,
     training_set,
 )
-from agents.imitation.policy import (
-    check_deadband_setting,
-)
+from agents.imitation.policy import RepresentationPolicy, check_deadband_setting
+from hcs_gym.checks import NotFittedError, check_positive_int
 from hcs_gym.env import DT_S
+from hcs_gym.files import read_model_file, write_model_file
 from hcs_gym.representation import InputRepresentation
 
 FORMAT_NAME = "hcs-gym/bc-agent"
@@ -240,13 +241,8 @@ class BCAgent(RepresentationPolicy):
         }
 
     def _check_params(self) -> None:
-        def positive_int(name: str, low: int = 1) -> None:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
-                raise ValueError(f"BCAgent {name} must be an integer >= {low}, got {value!r}")
-
         for name in ("match_hidden_units", "depth", "batch_size", "max_epochs", "patience"):
-            positive_int(name)
+            check_positive_int(getattr(self, name), f"BCAgent {name}")
         if self.hidden_layers is not None and (not self.hidden_layers or min(self.hidden_layers) < 1):
             raise ValueError(f"BCAgent hidden_layers must be sizes >= 1, got {self.hidden_layers!r}")
         if self.activation not in ACTIVATIONS:
@@ -330,9 +326,7 @@ class BCAgent(RepresentationPolicy):
             "n_episodes": len(train),
             "validation": split,
             "n_validation_samples": 0 if X_val is None else int(X_val.shape[0]),
-            "drivers": sorted(
-                {str(getattr(getattr(e, "metadata", None), "driver", "unknown")) for e in train}
-            ),
+            "drivers": sorted({driver_name(e) for e in train}),
             "intended_targets": sum(getattr(e, "intended_commands", None) is not None for e in train),
             "hidden_layers": list(hidden),
             "n_params": self.n_params,
@@ -400,7 +394,7 @@ class BCAgent(RepresentationPolicy):
     def _check_fitted(self) -> nn.Module:
         network = getattr(self, "network_", None)
         if network is None:
-            raise ValueError("this BCAgent is not fitted: call fit or BCAgent.load first")
+            raise NotFittedError("this BCAgent is not fitted: call fit or BCAgent.load first")
         return network
 
     @property
@@ -424,8 +418,6 @@ class BCAgent(RepresentationPolicy):
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the fitted agent to ``path`` (.npz, no pickle; written beside and renamed, so a failed
         save leaves an existing file intact). Returns the path."""
-        from agents.model_files import write_model_file
-
         network = self._check_fitted()
         header = {
             "package_version": hcs_gym.__version__,
@@ -442,13 +434,11 @@ class BCAgent(RepresentationPolicy):
             output_mean=self.output_scaler_.mean,
             output_scale=self.output_scaler_.scale,
         )
-        return write_model_file(path, FORMAT_NAME, FORMAT_VERSION, header, arrays)
+        return write_model_file(path, FORMAT_NAME, FORMAT_VERSION, header, arrays, BCModelFileError)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> BCAgent:
         """Read an agent written by :meth:`save`; BCModelFileError (a ValueError) names the file."""
-        from agents.model_files import read_model_file
-
         path = Path(path)
         header, arrays = read_model_file(path, FORMAT_NAME, FORMAT_VERSION, BCModelFileError, "BC model")
         try:

@@ -26,8 +26,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from agents.imitation.hcs import EpisodeSource, load_episodes
+from agents.imitation.demonstrations import EpisodeSource, load_episodes
 from agents.imitation.policy import COMMAND_HIGH, COMMAND_LOW
+from hcs_gym.checks import check_non_negative_int
 from hcs_gym.env import COMMAND_SLICE
 from hcs_gym.recording.recorder import Policy
 from hcs_gym.representation import EpisodeLike, InputRepresentation
@@ -139,8 +140,7 @@ def dagger(
     Rollouts too short for the representation are kept out of training (they still show in the
     returned list).
     """
-    if not isinstance(rounds, int) or rounds < 0:
-        raise ValueError(f"rounds must be an integer >= 0, got {rounds!r}")
+    check_non_negative_int(rounds, "rounds")
     demonstrations = load_episodes(episodes)
     starts = [*road_starts(demonstrations), *extra_starts]
     agent.fit(demonstrations, validation)

@@ -17,8 +17,9 @@ Steering deadband. A cascade network is a smooth map: a driver who holds his ste
 correction is worth making (steps of at least some size, none smaller) becomes a model that corrects
 continuously. With ``steer_deadband_rad`` > 0 the agent keeps the previous steering (the
 observation's u_{k-1}) unless the new command differs from it by more than the deadband, as such a
-driver does; ``"auto"`` reads the deadband off the training episodes (:func:`steer_deadband`: 0 for
-a continuous steerer, so nothing changes for one). Measured on the abrupt presets (README, "Fidelity
+driver does; ``"auto"`` reads the deadband off the training episodes
+(:func:`agents.imitation.demonstrations.steer_deadband`: 0 for a continuous steerer, so nothing
+changes for one). Measured on the abrupt presets (README, "Fidelity
 benchmark"): it raises sigma(driver, own model) from 0.37 to 0.55 of the ceiling for oliver and
 from 0.59 to 0.83 for tim (training seed 0); tim's completion is unchanged, oliver's falls on two
 of three training seeds (100 / 85 / 80 % against 95 / 100 / 100 %).
@@ -35,16 +36,15 @@ never visited. Two remedies, usable together:
 * expert relabelling of model-visited states (DAgger, Ross et al. 2011) for scripted drivers:
   :mod:`agents.imitation.dagger`.
 
-Model files are one ``.npz`` read with ``allow_pickle=False`` (:mod:`agents.model_files`): a JSON
-``header`` (format ``hcs-gym/hcs-agent`` and its version, the representation, the regressor's
-parameters, a training summary) and the ``cascade`` network's own model file as bytes
-(``agents.cascade`` format, with its own version; it reads from a path, hence a temporary file).
+Model files (:mod:`hcs_gym.files`, format ``hcs-gym/hcs-agent`` version 2): the JSON header holds the
+representation, the regressor's parameters, the steering deadband, a training summary and, under
+``cascade``, the cascade network's own header fields; the network's arrays are stored under the
+prefix ``cascade/`` (:meth:`agents.cascade.CascadeRegressor.to_arrays`).
 """
 
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -53,157 +53,26 @@ import numpy as np
 
 import hcs_gym
 from agents.cascade import CascadeRegressor, ModelFileError
-from agents.imitation.policy import (
-    DecisionSchedule,
-    DecisionState,
-    check_deadband_setting,
-    hold_small_steering,
-    open_loop_rms,
+from agents.imitation.demonstrations import (
+    EpisodeSource,
+    driver_name,
+    load_episodes,
+    steer_deadband,
+    training_set,
 )
-from agents.model_files import read_model_file, write_model_file
-from hcs_gym.env import COMMAND_SLICE
-from hcs_gym.representation import EpisodeLike, InputRepresentation
+from agents.imitation.policy import RepresentationPolicy, check_deadband_setting
+from hcs_gym.checks import NotFittedError
+from hcs_gym.files import read_model_file, under_prefix, with_prefix, write_model_file
+from hcs_gym.representation import InputRepresentation
 
 FORMAT_NAME = "hcs-gym/hcs-agent"
-FORMAT_VERSION = 1
-
-EpisodeSource = EpisodeLike | str | os.PathLike[str]
+FORMAT_VERSION = 2
+CASCADE = "cascade"
+"""Header key and array prefix of the cascade network inside an HCS model file."""
 
 
 class HCSModelFileError(ModelFileError):
     """An HCS model file is missing, damaged, or of another format version (names the file)."""
-
-
-def load_episodes(sources: EpisodeSource | Iterable[EpisodeSource]) -> list[EpisodeLike]:
-    """Episodes from dataset paths (``hcs_gym.recording.load``) and/or episode objects."""
-    from hcs_gym.recording import load
-
-    if isinstance(sources, str | os.PathLike) or hasattr(sources, "observations"):
-        sources = [sources]  # type: ignore[list-item]
-    episodes: list[EpisodeLike] = []
-    for source in sources:  # type: ignore[union-attr]
-        if isinstance(source, str | os.PathLike):
-            episodes.extend(load(source))
-        elif hasattr(source, "observations") and hasattr(source, "commands"):
-            episodes.append(source)
-        else:
-            raise ValueError(f"expected a dataset path or an episode, got {type(source).__name__}")
-    if not episodes:
-        raise ValueError("no episodes to train on")
-    return episodes
-
-
-def reaction_delay(episodes: EpisodeSource | Iterable[EpisodeSource]) -> int:
-    """A driver's control delay (steps) read off its recordings - the article's "determined
-    experimentally": the median over episodes of the first step whose command (the intended one of
-    a perturbed recording) differs from the reset's, i.e. how long the driver took to react once the
-    road appeared. For the scripted presets it is exactly their ``delay_steps`` (they hold the reset
-    command until their first perception has passed); for a person it is the first reaction time.
-    ValueError if no episode shows a change of command."""
-    lags = []
-    for episode in load_episodes(episodes):
-        intended = getattr(episode, "intended_commands", None)
-        commands = np.asarray(episode.commands if intended is None else intended)
-        reset = np.asarray(episode.observations)[0, COMMAND_SLICE]
-        changed = np.flatnonzero(np.any(commands != reset, axis=1))
-        if changed.size:
-            lags.append(int(changed[0]))
-    if not lags:
-        raise ValueError("no episode changes its command: the driver's reaction delay cannot be read")
-    return int(np.median(lags))
-
-
-HELD_SHARE = 0.1
-"""Share of steering changes that must be exactly zero before :func:`steer_deadband` reads one."""
-
-
-def steer_deadband(episodes: EpisodeSource | Iterable[EpisodeSource]) -> float:
-    """A driver's steering deadband (rad) read off its recordings: the 1st percentile of the non-zero
-    steering changes at the steps where the command changes (the driver's decisions; the intended
-    commands of a perturbed recording), when at least :data:`HELD_SHARE` of those decisions leave
-    the steering exactly unchanged - corrections below the deadband are not made, so the smallest
-    ones made mark it; else 0 (continuous steering). On the presets it reads 0.0120 rad for oliver
-    (true 0.012), 0.0061 for tim (true 0.006) and 0 for the others. ValueError without commands."""
-    changes = []
-    for episode in load_episodes(episodes):
-        intended = getattr(episode, "intended_commands", None)
-        commands = np.asarray(episode.commands if intended is None else intended, dtype=np.float64)
-        steps = np.diff(commands, axis=0)
-        deciding = np.any(steps != 0.0, axis=1)
-        changes.append(np.abs(steps[deciding, 0]))
-    steer = np.concatenate(changes) if changes else np.zeros(0)
-    if steer.size == 0:
-        raise ValueError("no episode changes its command: the driver's steering deadband cannot be read")
-    moved = steer[steer > 0.0]
-    if moved.size == 0 or np.mean(steer == 0.0) < HELD_SHARE:
-        return 0.0
-    return float(np.percentile(moved, 1))
-
-
-def _source_name(episode: EpisodeLike, position: int) -> str:
-    source = getattr(episode, "source", None)
-    index = getattr(episode, "index", position)
-    return f"{source} episode {index}" if source is not None else f"episode {position}"
-
-
-def training_set(
-    representation: InputRepresentation, episodes: Sequence[EpisodeLike]
-) -> tuple[np.ndarray, np.ndarray]:
-    """(X, y) of many episodes, concatenated (every episode checked, see ``training_pairs``)."""
-    pairs = [
-        representation.training_pairs(episode, _source_name(episode, i)) for i, episode in enumerate(episodes)
-    ]
-    return np.concatenate([x for x, _ in pairs]), np.concatenate([y for _, y in pairs])
-
-
-class RepresentationPolicy:
-    """What an imitation model on an :class:`InputRepresentation` does once it can map input vectors
-    to commands (``predict_commands``, in subclasses): its open-loop e_RMS on recordings and SB3-style
-    driving with the representation's running buffer and the steering deadband
-    (``steer_deadband_rad_``). Shared by :class:`HCSAgent` and :class:`agents.imitation.bc.BCAgent`."""
-
-    representation: InputRepresentation
-
-    def predict_commands(self, X: np.ndarray) -> np.ndarray:
-        """The network's commands (m, 2) [delta_rad, P_f_N] for input vectors X (m, n_inputs)."""
-        raise NotImplementedError
-
-    def _check_fitted(self) -> Any:
-        """The fitted network; ValueError naming the class when it is not fitted."""
-        raise NotImplementedError
-
-    def open_loop_rms_of(self, X: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Per-output e_RMS (rad, N) of the network on samples (X, y), commands clipped as applied."""
-        return open_loop_rms(self.predict_commands, X, y)
-
-    def open_loop_rms(self, episodes: EpisodeSource | Iterable[EpisodeSource]) -> np.ndarray:
-        """Open-loop e_RMS (delta rad, P_f N) on recorded episodes: the network fed the recorded
-        inputs, compared with the recorded (intended) targets."""
-        return self.open_loop_rms_of(*training_set(self.representation, load_episodes(episodes)))
-
-    def initial_state(self, n_cars: int) -> DecisionState:
-        """Fresh memory for ``n_cars`` cars (each starts an episode at its next observation)."""
-        return DecisionSchedule(self.representation).initial_state(n_cars)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: DecisionState | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, DecisionState]:
-        """SB3-style: observation (35,) -> command (2,) or (n, 35) -> (n, 2) float32, and the new state
-        (:meth:`agents.imitation.policy.DecisionSchedule.predict`: history buffer and pending decisions).
-
-        ``state`` None starts every car's episode; ``episode_start`` (n,) restarts the cars marked
-        True. ``deterministic`` is accepted for SB3 compatibility (the network is deterministic).
-        """
-        del deterministic
-        self._check_fitted()
-        action, state = DecisionSchedule(self.representation).predict(
-            self.predict_commands, observation, state, episode_start
-        )
-        return hold_small_steering(action, observation, getattr(self, "steer_deadband_rad_", 0.0)), state
 
 
 class HCSAgent(RepresentationPolicy):
@@ -219,7 +88,8 @@ class HCSAgent(RepresentationPolicy):
     n_jobs : threads for NDEKF's candidate kernels (None: all cores).
     verbose : progress bar over hidden units while fitting.
     steer_deadband_rad : steering changes up to this (rad) are not made (module docstring);
-        ``"auto"``: read off the training episodes by :func:`steer_deadband`.
+        ``"auto"``: read off the training episodes by
+        :func:`agents.imitation.demonstrations.steer_deadband`.
 
     Attributes after fit/load: ``regressor_``, ``training_`` (a JSON-able summary: samples, episodes,
     per-output training and validation e_RMS in physical units), ``steer_deadband_rad_`` (the
@@ -299,7 +169,7 @@ class HCSAgent(RepresentationPolicy):
             "n_samples": int(X.shape[0]),
             "n_episodes": len(train),
             "n_validation_samples": 0 if val is None else int(val[0].shape[0]),
-            "drivers": sorted({_driver(e) for e in train}),
+            "drivers": sorted({driver_name(e) for e in train}),
             "intended_targets": sum(getattr(e, "intended_commands", None) is not None for e in train),
             "n_hidden_units": int(regressor.n_hidden_units_),
             "n_epochs": int(regressor.n_epochs_),
@@ -312,7 +182,7 @@ class HCSAgent(RepresentationPolicy):
     def _check_fitted(self) -> CascadeRegressor:
         regressor = getattr(self, "regressor_", None)
         if regressor is None:
-            raise ValueError("this HCSAgent is not fitted: call fit or HCSAgent.load first")
+            raise NotFittedError("this HCSAgent is not fitted: call fit or HCSAgent.load first")
         return regressor
 
     def predict_commands(self, X: np.ndarray) -> np.ndarray:
@@ -323,11 +193,7 @@ class HCSAgent(RepresentationPolicy):
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the fitted agent to ``path`` (.npz, no pickle; written beside and renamed, so a
         failed save leaves an existing file intact). Returns the path."""
-        regressor = self._check_fitted()
-        with tempfile.TemporaryDirectory() as scratch:
-            network_file = Path(scratch) / "cascade.npz"
-            regressor.save(network_file)
-            network_bytes = np.frombuffer(network_file.read_bytes(), dtype=np.uint8)
+        cascade_header, cascade_arrays = self._check_fitted().to_arrays()
         header = {
             "package_version": hcs_gym.__version__,
             "representation": self.representation.to_dict(),
@@ -337,30 +203,28 @@ class HCSAgent(RepresentationPolicy):
                 "setting": self.steer_deadband_rad,
                 "rad": float(getattr(self, "steer_deadband_rad_", 0.0)),
             },
+            CASCADE: cascade_header,
         }
-        return write_model_file(path, FORMAT_NAME, FORMAT_VERSION, header, {"cascade": network_bytes})
+        arrays = with_prefix(CASCADE, cascade_arrays)
+        return write_model_file(path, FORMAT_NAME, FORMAT_VERSION, header, arrays, HCSModelFileError)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> HCSAgent:
         """Read an agent written by :meth:`save`; HCSModelFileError (a ValueError) names the file."""
         path = Path(path)
         header, arrays = read_model_file(path, FORMAT_NAME, FORMAT_VERSION, HCSModelFileError, "HCS model")
-        if "cascade" not in arrays:
-            raise HCSModelFileError(f"{path}: damaged HCS model file (no 'cascade' entry)")
         try:
             representation = InputRepresentation.from_dict(header["representation"])
-            deadband = header.get("steer_deadband", {"setting": 0.0, "rad": 0.0})  # absent before it existed
+            deadband = header["steer_deadband"]
             agent = cls(representation, steer_deadband_rad=deadband["setting"], **header["params"])
             agent.steer_deadband_rad_ = float(deadband["rad"])
+            cascade_header = header[CASCADE]
         except (KeyError, TypeError, ValueError) as error:
-            raise HCSModelFileError(f"{path}: damaged HCS model header ({error})") from error
-        with tempfile.TemporaryDirectory() as scratch:
-            network_file = Path(scratch) / "cascade.npz"
-            network_file.write_bytes(arrays["cascade"].astype(np.uint8).tobytes())
-            try:
-                regressor = CascadeRegressor.load(network_file)
-            except ModelFileError as error:
-                raise HCSModelFileError(f"{path}: damaged network inside the HCS model ({error})") from error
+            raise HCSModelFileError(f"{path}: damaged HCS model header ({error!r})") from error
+        try:
+            regressor = CascadeRegressor.from_arrays(cascade_header, under_prefix(CASCADE, arrays))
+        except (KeyError, TypeError, ValueError) as error:
+            raise HCSModelFileError(f"{path}: damaged network inside the HCS model ({error!r})") from error
         if regressor.n_features_in_ != representation.n_inputs or regressor.n_outputs_ != 2:
             raise HCSModelFileError(
                 f"{path}: the network has {regressor.n_features_in_} inputs and {regressor.n_outputs_} "
@@ -385,18 +249,8 @@ class HCSAgent(RepresentationPolicy):
         return f"HCSAgent({self.representation}, max_hidden_units={self.max_hidden_units})"
 
 
-def _driver(episode: EpisodeLike) -> str:
-    metadata = getattr(episode, "metadata", None)
-    return "unknown" if metadata is None else str(metadata.driver)
-
-
 __all__ = [
     "FORMAT_VERSION",
     "HCSAgent",
     "HCSModelFileError",
-    "RepresentationPolicy",
-    "load_episodes",
-    "reaction_delay",
-    "steer_deadband",
-    "training_set",
 ]

@@ -17,16 +17,19 @@ docstring):
 
 The per-car memory (:class:`DecisionState`: the history buffer and the last few decisions) travels in
 Stable-Baselines3's ``state``, so batched observations (n, 35) work and car i of a batch drives
-exactly as it would alone.
+exactly as it would alone. :class:`RepresentationPolicy` is the base of such policies: SB3's
+``predict`` on this schedule, with the steering deadband, and the open-loop e_RMS on recordings.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from agents.imitation.demonstrations import EpisodeSource, load_episodes, training_set
 from hcs_gym.env import COMMAND_SLICE, FORCE_MAX_N, FORCE_MIN_N, OBS_SIZE, STEER_LIMIT_RAD
 from hcs_gym.representation import HistoryBuffer, InputRepresentation
 
@@ -144,3 +147,54 @@ def hold_small_steering(action: np.ndarray, observation: np.ndarray, deadband_ra
     held = np.array(action, copy=True)
     held[..., 0] = np.where(np.abs(held[..., 0] - previous) <= deadband_rad, previous, held[..., 0])
     return held
+
+
+class RepresentationPolicy:
+    """What an imitation model on an :class:`InputRepresentation` does once it can map input vectors
+    to commands (``predict_commands``, in subclasses): its open-loop e_RMS on recordings and SB3-style
+    driving with the representation's running buffer and the steering deadband
+    (``steer_deadband_rad_``). Shared by :class:`agents.imitation.hcs.HCSAgent` and
+    :class:`agents.imitation.bc.BCAgent`."""
+
+    representation: InputRepresentation
+
+    def predict_commands(self, X: np.ndarray) -> np.ndarray:
+        """The network's commands (m, 2) [delta_rad, P_f_N] for input vectors X (m, n_inputs)."""
+        raise NotImplementedError
+
+    def _check_fitted(self) -> Any:
+        """The fitted network; :class:`hcs_gym.checks.NotFittedError` naming the class if not fitted."""
+        raise NotImplementedError
+
+    def open_loop_rms_of(self, X: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Per-output e_RMS (rad, N) of the network on samples (X, y), commands clipped as applied."""
+        return open_loop_rms(self.predict_commands, X, y)
+
+    def open_loop_rms(self, episodes: EpisodeSource | Iterable[EpisodeSource]) -> np.ndarray:
+        """Open-loop e_RMS (delta rad, P_f N) on recorded episodes: the network fed the recorded
+        inputs, compared with the recorded (intended) targets."""
+        return self.open_loop_rms_of(*training_set(self.representation, load_episodes(episodes)))
+
+    def initial_state(self, n_cars: int) -> DecisionState:
+        """Fresh memory for ``n_cars`` cars (each starts an episode at its next observation)."""
+        return DecisionSchedule(self.representation).initial_state(n_cars)
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: DecisionState | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, DecisionState]:
+        """SB3-style: observation (35,) -> command (2,) or (n, 35) -> (n, 2) float32, and the new state
+        (:meth:`DecisionSchedule.predict`: history buffer and pending decisions).
+
+        ``state`` None starts every car's episode; ``episode_start`` (n,) restarts the cars marked
+        True. ``deterministic`` is accepted for SB3 compatibility (the network is deterministic).
+        """
+        del deterministic
+        self._check_fitted()
+        action, state = DecisionSchedule(self.representation).predict(
+            self.predict_commands, observation, state, episode_start
+        )
+        return hold_small_steering(action, observation, getattr(self, "steer_deadband_rad_", 0.0)), state

@@ -9,8 +9,9 @@ of three modes (``normalize_obs``):
   (``VecNormalize`` defaults: clip at 10 standard deviations);
 * ``"none"``: raw physical observations, rewards times ``reward_scale``.
 
-:class:`NormalizationState` holds the statistics; it is saved as ``normalization.npz`` (arrays) plus a
-JSON dict (flags, clips, epsilon) and applies ``VecNormalize``'s own formula,
+:class:`NormalizationState` holds the statistics; it is saved as ``normalization.npz`` (a model file
+of :mod:`hcs_gym.files`, format ``hcs-gym/rl-normalization``: the arrays) plus a JSON dict (flags,
+clips, epsilon) and applies ``VecNormalize``'s own formula,
 ``clip((obs - mean) / sqrt(var + epsilon), -clip_obs, clip_obs)`` cast to float32, so a loaded policy
 normalises raw observations exactly as training did.
 """
@@ -34,8 +35,11 @@ from hcs_gym.env import (
     PREVIEW_X_SLICE,
     PREVIEW_Y_SLICE,
 )
+from hcs_gym.files import read_model_file, write_model_file
 
 NORMALIZATION_FILE = "normalization.npz"
+NORMALIZATION_FORMAT = "hcs-gym/rl-normalization"
+NORMALIZATION_FORMAT_VERSION = 1
 _ARRAYS = ("obs_mean", "obs_var", "obs_count", "ret_mean", "ret_var", "ret_count")
 # VecNormalize's defaults for "running"
 RUNNING_CLIP = 10.0
@@ -180,14 +184,9 @@ class NormalizationState:
     # -- files -----------------------------------------------------------------------------------
     def save(self, directory: Path) -> dict[str, Any]:
         """Write ``normalization.npz`` into ``directory``; returns the JSON part (flags and scalars)."""
-        np.savez(
-            directory / NORMALIZATION_FILE,
-            obs_mean=self.obs_mean,
-            obs_var=self.obs_var,
-            obs_count=np.float64(self.obs_count),
-            ret_mean=np.float64(self.ret_mean),
-            ret_var=np.float64(self.ret_var),
-            ret_count=np.float64(self.ret_count),
+        arrays = {name: np.array(getattr(self, name), dtype=np.float64) for name in _ARRAYS}
+        write_model_file(
+            directory / NORMALIZATION_FILE, NORMALIZATION_FORMAT, NORMALIZATION_FORMAT_VERSION, {}, arrays
         )
         return {
             "kind": self.kind,
@@ -203,9 +202,11 @@ class NormalizationState:
     def load(cls, directory: Path, meta: dict[str, Any]) -> NormalizationState:
         """Read what :meth:`save` wrote (ValueError naming the file if it is missing or damaged)."""
         path = directory / NORMALIZATION_FILE
+        _, stored = read_model_file(
+            path, NORMALIZATION_FORMAT, NORMALIZATION_FORMAT_VERSION, what="normalisation", required=_ARRAYS
+        )
         try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {name: np.array(data[name], dtype=np.float64) for name in _ARRAYS}
+            arrays = {name: np.asarray(stored[name], dtype=np.float64) for name in _ARRAYS}
             clips = {k: math.inf if meta[k] is None else float(meta[k]) for k in ("clip_obs", "clip_reward")}
             state = cls(
                 kind=check_normalization(meta["kind"]),
@@ -218,7 +219,7 @@ class NormalizationState:
                 **clips,
                 **{k: float(arrays[k]) for k in ("obs_count", "ret_mean", "ret_var", "ret_count")},
             )
-        except (OSError, KeyError, TypeError, ValueError) as error:
+        except (KeyError, TypeError, ValueError) as error:
             raise ValueError(f"{path}: not a valid normalisation file ({error})") from error
         for name in ("obs_mean", "obs_var"):
             values = getattr(state, name)

@@ -29,8 +29,9 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 
 import hcs_gym
 from agents.rl.normalization import NormalizationState
-from agents.rl.settings import check_algorithm, check_positive_int
+from agents.rl.settings import check_algorithm
 from agents.rl.vec_env import ACTION_HIGH, ACTION_LOW, rescaled_action_space
+from hcs_gym.checks import check_positive_int
 from hcs_gym.env import OBS_SIZE, action_space
 
 POLICY_FILE = "policy.json"

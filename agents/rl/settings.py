@@ -7,11 +7,12 @@ The defaults are the settings ``experiments/rl_baselines.py`` tuned so that each
 
 from __future__ import annotations
 
-import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any, Literal
+
+from hcs_gym.checks import check_positive_int
 
 ALGORITHMS = ("ppo", "sac", "td3")
 NORMALIZATIONS = ("fixed", "running", "none")
@@ -111,13 +112,6 @@ def check_normalization(kind: Any) -> Normalization:
     if kind not in NORMALIZATIONS:
         raise ValueError(f"normalize_obs must be one of {list(NORMALIZATIONS)}, got {kind!r}")
     return kind
-
-
-def check_positive_int(value: Any, name: str) -> int:
-    """``value`` as an int >= 1, else ValueError naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-    return int(value)
 
 
 DEFAULTS: Mapping[str, AlgoSettings] = MappingProxyType(

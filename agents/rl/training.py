@@ -21,7 +21,6 @@ action-repeated env summed over cars (SB3's ``num_timesteps``).
 from __future__ import annotations
 
 import inspect
-import numbers
 import os
 import time
 from collections.abc import Mapping, Sequence
@@ -52,9 +51,9 @@ from agents.rl.settings import (
     AlgoSettings,
     check_algorithm,
     check_normalization,
-    check_positive_int,
 )
 from agents.rl.vec_env import HCSVecEnv
+from hcs_gym.checks import check_non_negative_int, check_positive_int, is_integer
 from hcs_gym.road import Road
 from hcs_gym.simulation import EnvConfig
 
@@ -116,8 +115,7 @@ def train_rl(
     """
     algo = check_algorithm(algo)
     timesteps = check_positive_int(timesteps, "timesteps")
-    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
-        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    check_non_negative_int(seed, "seed")
     settings = resolve_settings(algo, n_envs, action_repeat, normalize_obs, hyperparameters)
     if checkpoint_every is not None:
         checkpoint_every = check_positive_int(checkpoint_every, "checkpoint_every")
@@ -248,7 +246,7 @@ def _check_algo_kwargs(algo: str, kwargs: Mapping[str, Any]) -> None:
 
 
 def _eval_roads(eval_roads: int | Sequence[Road]) -> list[Road]:
-    if isinstance(eval_roads, int) and not isinstance(eval_roads, bool):
+    if is_integer(eval_roads):
         if eval_roads < 0:
             raise ValueError(f"eval_roads must be >= 0 or a list of roads, got {eval_roads}")
         return held_out_roads(eval_roads)

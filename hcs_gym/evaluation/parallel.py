@@ -21,8 +21,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
-import numpy as np
-
+from hcs_gym.checks import check_positive_int, check_seeds
 from hcs_gym.evaluation.batch import ENV_KWARGS, EpisodeSpec, drive_batch
 from hcs_gym.evaluation.criteria import CriteriaSettings, skill_criteria
 from hcs_gym.simulation import EnvConfig, check_road, check_speed
@@ -88,8 +87,7 @@ def run_job(job: BatchJob) -> list[Any]:
 
 def batches(episodes: Sequence[EpisodeSpec], batch_size: int) -> list[tuple[EpisodeSpec, ...]]:
     """Consecutive episodes of one seed, at most ``batch_size`` per batch (module docstring)."""
-    if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
-        raise ValueError(f"batch_size must be an integer >= 1, got {batch_size!r}")
+    check_positive_int(batch_size, "batch_size")
     out: list[tuple[EpisodeSpec, ...]] = []
     current: list[EpisodeSpec] = []
     for episode in episodes:
@@ -219,16 +217,3 @@ def episode_specs(
         for j, spec in enumerate(specs)
         for v in speeds_mps
     ]
-
-
-def check_seeds(seeds: Sequence[int]) -> list[int]:
-    """Non-negative integer seeds, at least one, no repeats."""
-    values = [seeds] if isinstance(seeds, int | np.integer) else list(seeds)
-    if not values:
-        raise ValueError("seeds must hold at least one seed")
-    for s in values:
-        if isinstance(s, bool) or not isinstance(s, int | np.integer) or not 0 <= s < 2**63:
-            raise ValueError(f"seeds must be integers in [0, 2**63), got {s!r}")
-    if len(set(values)) != len(values):
-        raise ValueError(f"seeds must not repeat, got {values}")
-    return [int(s) for s in values]

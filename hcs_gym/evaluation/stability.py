@@ -29,8 +29,9 @@ from typing import Any
 
 import numpy as np
 
+from hcs_gym.checks import check_seeds
 from hcs_gym.evaluation.criteria import CriteriaSettings
-from hcs_gym.evaluation.parallel import check_seeds, prepare, resolve_env_kwargs
+from hcs_gym.evaluation.parallel import prepare, resolve_env_kwargs
 from hcs_gym.evaluation.policy_runs import DEFAULT_BATCH_SIZE, evaluate_episodes
 from hcs_gym.evaluation.table import EvaluationTable, markdown_table
 from hcs_gym.road import s_curve

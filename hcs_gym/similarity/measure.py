@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from hcs_gym.checks import NotFittedError
+from hcs_gym.files import ModelFileError, read_model_file, write_model_file
 from hcs_gym.similarity.hmm import (
     DEFAULT_MAX_ITER,
     DEFAULT_RESTARTS,
@@ -36,6 +38,19 @@ from hcs_gym.similarity.trajectories import as_trajectory_group
 
 SymbolGroup = tuple[np.ndarray, np.ndarray]
 """Symbols of one or more sequences, concatenated, and each sequence's length."""
+FORMAT_NAME = "hcs-gym/stochastic-similarity"
+FORMAT_VERSION = 2
+"""Version of the saved-reference file (:meth:`StochasticSimilarity.save`)."""
+_WHAT = "StochasticSimilarity"
+_ARRAYS = (
+    "scale",
+    "codewords",
+    "startprob",
+    "transmat",
+    "emissionprob",
+    "reference_symbols",
+    "reference_lengths",
+)
 
 
 def sigma_from_log_likelihoods(per_symbol: np.ndarray) -> np.ndarray:
@@ -273,18 +288,82 @@ class StochasticSimilarity:
         self._set_reference(symboliser, self._settings(hmm_seed), group)
         return self
 
-    def save(self, path: str | Path) -> Path:
-        """Write the fitted reference to an ``.npz`` file (no pickle, versioned); returns the path."""
-        from hcs_gym.similarity.storage import save_similarity
+    # -- files ---------------------------------------------------------------------------------------
 
-        return save_similarity(self, path)
+    def to_arrays(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """(JSON-able header fields, named arrays) of the fitted reference: its scaling, codebook,
+        fitted HMM and symbols, so that a rebuilt object scores exactly like this one."""
+        self._check_fitted()
+        symboliser, fit = self.symboliser_, self.reference_fit_
+        header = {
+            "frame": symboliser.frame,
+            "codebook_size": self.codebook_size,
+            "transforms": list(symboliser.transforms_),
+            "settings": self.settings_.to_dict(),
+            "random_state": self.random_state,
+            "fit": {
+                "log_likelihood": fit.log_likelihood,
+                "n_iter": fit.n_iter,
+                "converged": fit.converged,
+                "restart": fit.restart,
+            },
+        }
+        arrays = {
+            "scale": symboliser.scale_,
+            "codewords": symboliser.codebook_.codewords,
+            "startprob": fit.model.startprob,
+            "transmat": fit.model.transmat,
+            "emissionprob": fit.model.emissionprob,
+            "reference_symbols": self.reference_symbols_[0],
+            "reference_lengths": self.reference_symbols_[1],
+        }
+        return header, arrays
+
+    @classmethod
+    def from_arrays(cls, header: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> StochasticSimilarity:
+        """The fitted object :meth:`to_arrays` described; KeyError, TypeError or ValueError when the
+        header or the arrays are incomplete or inconsistent."""
+        settings = HMMSettings(**header["settings"])
+        similarity = cls(
+            frame=header["frame"],
+            codebook_size=header["codebook_size"],
+            n_states=settings.n_states,
+            eps=settings.eps,
+            transforms=header["transforms"],
+            tol=settings.tol,
+            max_iter=settings.max_iter,
+            n_restarts=settings.n_restarts,
+            n_jobs=settings.n_jobs,
+            random_state=header["random_state"],
+        )
+        symboliser = Symboliser.from_fitted(
+            header["frame"], header["transforms"], arrays["scale"], arrays["codewords"]
+        )
+        model = DiscreteHMM(arrays["startprob"], arrays["transmat"], arrays["emissionprob"])
+        fit = HMMFit(model, **header["fit"])
+        group = (arrays["reference_symbols"].astype(np.int64), arrays["reference_lengths"].astype(np.int64))
+        similarity._set_reference(symboliser, settings, group, fit)
+        return similarity
+
+    def save(self, path: str | Path) -> Path:
+        """Write the fitted reference to an ``.npz`` model file (:mod:`hcs_gym.files`: no pickle,
+        versioned, written beside and renamed; ``.npz`` appended if missing); returns the path."""
+        header, arrays = self.to_arrays()
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_name(path.name + ".npz")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return write_model_file(path, FORMAT_NAME, FORMAT_VERSION, header, arrays)
 
     @classmethod
     def load(cls, path: str | Path) -> StochasticSimilarity:
-        """Read a fitted reference written by :meth:`save` (ValueError naming the file if damaged)."""
-        from hcs_gym.similarity.storage import load_similarity
-
-        return load_similarity(path)
+        """Read a fitted reference written by :meth:`save`; a missing, damaged or foreign file raises
+        :class:`hcs_gym.files.ModelFileError` (a ValueError) naming it."""
+        header, arrays = read_model_file(path, FORMAT_NAME, FORMAT_VERSION, what=_WHAT, required=_ARRAYS)
+        try:
+            return cls.from_arrays(header, arrays)
+        except (KeyError, TypeError, ValueError) as error:
+            raise ModelFileError(f"{path}: damaged {_WHAT} file ({error!r})") from error
 
     def _set_reference(
         self, symboliser: Symboliser, settings: HMMSettings, group: SymbolGroup, fit: HMMFit | None = None
@@ -298,7 +377,7 @@ class StochasticSimilarity:
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "reference_model_"):
-            raise ValueError(
+            raise NotFittedError(
                 "this StochasticSimilarity is not fitted: call fit(reference_trajectories) first"
             )
 

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from hcs_gym.checks import NotFittedError
 from hcs_gym.similarity.features import (
     check_frame,
     check_transforms,
@@ -52,7 +53,7 @@ class Symboliser:
     def from_fitted(
         cls, frame: int, transforms: Sequence[str], scale: np.ndarray, codewords: np.ndarray
     ) -> Symboliser:
-        """Rebuild a fitted symboliser from stored parts (see :meth:`StochasticSimilarity.save`)."""
+        """Rebuild a fitted symboliser from stored parts (see :meth:`StochasticSimilarity.from_arrays`)."""
         symboliser = cls(frame=frame, codebook_size=codewords.shape[0], transforms=transforms)
         symboliser.transforms_ = check_transforms(transforms, scale.shape[0])
         symboliser.scale_ = np.asarray(scale, dtype=np.float64)
@@ -72,7 +73,7 @@ class Symboliser:
 
     def _fitted_codebook(self) -> Codebook:
         if not hasattr(self, "codebook_"):
-            raise ValueError("this Symboliser is not fitted yet: call fit(reference_trajectories) first")
+            raise NotFittedError("this Symboliser is not fitted yet: call fit(reference_trajectories) first")
         return self.codebook_
 
     def fit(self, reference: Any) -> Symboliser:

@@ -27,6 +27,8 @@ from typing import Literal
 import numpy as np
 from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
+from hcs_gym.checks import NotFittedError
+
 Covariance = Literal["diagonal", "full"]
 _LOG_2PI = float(np.log(2.0 * np.pi))
 
@@ -108,7 +110,7 @@ class GaussianBayesClassifier:
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "means_"):
-            raise ValueError("this GaussianBayesClassifier is not fitted: call fit(X, y) first")
+            raise NotFittedError("this GaussianBayesClassifier is not fitted: call fit(X, y) first")
 
     def log_likelihood(self, X: np.ndarray) -> np.ndarray:
         """(n, K) ``log p(x_i | class k)`` in nats."""

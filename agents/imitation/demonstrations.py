@@ -1,0 +1,109 @@
+"""Demonstrations: recorded episodes as an imitation model's training set, and what they tell of the driver.
+
+:func:`load_episodes` reads dataset paths (``hcs_gym.recording.load``) and/or episode objects;
+:func:`training_set` turns episodes into the (X, y) samples of an eq. (11) input representation
+(:meth:`hcs_gym.representation.InputRepresentation.training_pairs`); :func:`reaction_delay` and
+:func:`steer_deadband` read the driver's control delay (steps) and steering deadband (rad) off the
+recordings; :func:`driver_name` is the driver an episode's metadata names.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from hcs_gym.env import COMMAND_SLICE
+from hcs_gym.representation import EpisodeLike, InputRepresentation
+
+EpisodeSource = EpisodeLike | str | os.PathLike[str]
+
+
+def load_episodes(sources: EpisodeSource | Iterable[EpisodeSource]) -> list[EpisodeLike]:
+    """Episodes from dataset paths (``hcs_gym.recording.load``) and/or episode objects."""
+    from hcs_gym.recording import load
+
+    if isinstance(sources, str | os.PathLike) or hasattr(sources, "observations"):
+        sources = [sources]  # type: ignore[list-item]
+    episodes: list[EpisodeLike] = []
+    for source in sources:  # type: ignore[union-attr]
+        if isinstance(source, str | os.PathLike):
+            episodes.extend(load(source))
+        elif hasattr(source, "observations") and hasattr(source, "commands"):
+            episodes.append(source)
+        else:
+            raise ValueError(f"expected a dataset path or an episode, got {type(source).__name__}")
+    if not episodes:
+        raise ValueError("no episodes to train on")
+    return episodes
+
+
+def reaction_delay(episodes: EpisodeSource | Iterable[EpisodeSource]) -> int:
+    """A driver's control delay (steps) read off its recordings - the article's "determined
+    experimentally": the median over episodes of the first step whose command (the intended one of
+    a perturbed recording) differs from the reset's, i.e. how long the driver took to react once the
+    road appeared. For the scripted presets it is exactly their ``delay_steps`` (they hold the reset
+    command until their first perception has passed); for a person it is the first reaction time.
+    ValueError if no episode shows a change of command."""
+    lags = []
+    for episode in load_episodes(episodes):
+        intended = getattr(episode, "intended_commands", None)
+        commands = np.asarray(episode.commands if intended is None else intended)
+        reset = np.asarray(episode.observations)[0, COMMAND_SLICE]
+        changed = np.flatnonzero(np.any(commands != reset, axis=1))
+        if changed.size:
+            lags.append(int(changed[0]))
+    if not lags:
+        raise ValueError("no episode changes its command: the driver's reaction delay cannot be read")
+    return int(np.median(lags))
+
+
+HELD_SHARE = 0.1
+"""Share of steering changes that must be exactly zero before :func:`steer_deadband` reads one."""
+
+
+def steer_deadband(episodes: EpisodeSource | Iterable[EpisodeSource]) -> float:
+    """A driver's steering deadband (rad) read off its recordings: the 1st percentile of the non-zero
+    steering changes at the steps where the command changes (the driver's decisions; the intended
+    commands of a perturbed recording), when at least :data:`HELD_SHARE` of those decisions leave
+    the steering exactly unchanged - corrections below the deadband are not made, so the smallest
+    ones made mark it; else 0 (continuous steering). On the presets it reads 0.0120 rad for oliver
+    (true 0.012), 0.0061 for tim (true 0.006) and 0 for the others. ValueError without commands."""
+    changes = []
+    for episode in load_episodes(episodes):
+        intended = getattr(episode, "intended_commands", None)
+        commands = np.asarray(episode.commands if intended is None else intended, dtype=np.float64)
+        steps = np.diff(commands, axis=0)
+        deciding = np.any(steps != 0.0, axis=1)
+        changes.append(np.abs(steps[deciding, 0]))
+    steer = np.concatenate(changes) if changes else np.zeros(0)
+    if steer.size == 0:
+        raise ValueError("no episode changes its command: the driver's steering deadband cannot be read")
+    moved = steer[steer > 0.0]
+    if moved.size == 0 or np.mean(steer == 0.0) < HELD_SHARE:
+        return 0.0
+    return float(np.percentile(moved, 1))
+
+
+def _source_name(episode: EpisodeLike, position: int) -> str:
+    source = getattr(episode, "source", None)
+    index = getattr(episode, "index", position)
+    return f"{source} episode {index}" if source is not None else f"episode {position}"
+
+
+def training_set(
+    representation: InputRepresentation, episodes: Sequence[EpisodeLike]
+) -> tuple[np.ndarray, np.ndarray]:
+    """(X, y) of many episodes, concatenated (every episode checked, see ``training_pairs``)."""
+    pairs = [
+        representation.training_pairs(episode, _source_name(episode, i)) for i, episode in enumerate(episodes)
+    ]
+    return np.concatenate([x for x, _ in pairs]), np.concatenate([y for _, y in pairs])
+
+
+
+def driver_name(episode: EpisodeLike) -> str:
+    """The driver named by an episode's metadata, "unknown" without metadata."""
+    metadata = getattr(episode, "metadata", None)
+    return "unknown" if metadata is None else str(metadata.driver)
