@@ -31,21 +31,23 @@ from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
+from hcs_gym.checks import check_non_negative_int, check_positive_int
 from hcs_gym.dynamics import DEFAULT_VEHICLE, VehicleParams
-from hcs_gym.env import (
+from hcs_gym.hashing import GOLDEN_GAMMA, splitmix64, unit_floats
+from hcs_gym.layout import (
     COMMAND_SLICE,
     DT_S,
     FORCE_MAX_N,
     FORCE_MIN_N,
     N_PREVIEW,
     OBS_SIZE,
+    OBS_V_ETA,
+    OBS_YAW_RATE,
     PREVIEW_SPACING_M,
     PREVIEW_X_SLICE,
     PREVIEW_Y_SLICE,
     STEER_LIMIT_RAD,
 )
-
-_V_ETA = 1  # observation index of the longitudinal velocity
 
 
 def preview_points(observations: np.ndarray) -> np.ndarray:
@@ -137,7 +139,7 @@ class LaneKeepingDriver:
 
     def pursuit_curvature(self, observations: np.ndarray) -> np.ndarray:
         """(n,) curvature, 1/m, of the pure-pursuit arc to the aim point of a batch of observations."""
-        speed = np.maximum(observations[:, _V_ETA], 0.0)
+        speed = np.maximum(observations[:, OBS_V_ETA], 0.0)
         lookahead = np.maximum(self.lookahead_time_s * speed, self.min_lookahead_m)
         aim = point_ahead(preview_points(observations), lookahead)
         return 2.0 * aim[:, 1] / np.maximum(np.sum(aim * aim, axis=1), 1e-6)
@@ -151,7 +153,7 @@ class LaneKeepingDriver:
 
     def steering(self, observations: np.ndarray) -> np.ndarray:
         """(n,) steering angle, rad, of a batch of observations."""
-        delta = self.steering_for(self.pursuit_curvature(observations), observations[:, _V_ETA])
+        delta = self.steering_for(self.pursuit_curvature(observations), observations[:, OBS_V_ETA])
         return np.clip(delta, -STEER_LIMIT_RAD, STEER_LIMIT_RAD)
 
     def target_speed(self, observations: np.ndarray) -> np.ndarray:
@@ -163,35 +165,20 @@ class LaneKeepingDriver:
 
     def force(self, observations: np.ndarray) -> np.ndarray:
         """(n,) front-tyre force, N, of a batch of observations."""
-        speed = observations[:, _V_ETA]
+        speed = observations[:, OBS_V_ETA]
         error = self.target_speed(observations) - speed
         force = self.vehicle.mass_kg * self.speed_gain_per_s * error + self.vehicle.resistance_n(speed)
         return np.clip(force, FORCE_MIN_N, FORCE_MAX_N)
 
 
 # --- human-like drivers --------------------------------------------------------------------------
-_MIX_1 = np.uint64(0xBF58476D1CE4E5B9)
-_MIX_2 = np.uint64(0x94D049BB133111EB)
-_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
-_YAW_RATE = 2  # observation index of theta_dot
 PedalStyle = Literal["proportional", "on_off"]
-
-
-def _mix64(z: np.ndarray) -> np.ndarray:
-    """SplitMix64 finaliser (Steele, Lea & Flood 2014), element-wise on uint64 arrays."""
-    z = (z ^ (z >> np.uint64(30))) * _MIX_1
-    z = (z ^ (z >> np.uint64(27))) * _MIX_2
-    return z ^ (z >> np.uint64(31))
 
 
 def _standard_normals(keys: np.ndarray, steps: np.ndarray) -> np.ndarray:
     """(n, 2) independent N(0, 1) draws, a pure function of (key, step): Box-Muller on hashed counters."""
     counters = steps.astype(np.uint64) * np.uint64(4)
-    u = [
-        (_mix64(keys + (counters + np.uint64(j + 1)) * _GOLDEN) >> np.uint64(11)).astype(np.float64)
-        * (1.0 / 9007199254740992.0)
-        for j in range(4)
-    ]
+    u = [unit_floats(splitmix64(keys + (counters + np.uint64(j + 1)) * GOLDEN_GAMMA)) for j in range(4)]
     radius = np.sqrt(-2.0 * np.log1p(-np.stack([u[0], u[2]], axis=1)))
     return radius * np.cos(2.0 * np.pi * np.stack([u[1], u[3]], axis=1))
 
@@ -199,9 +186,9 @@ def _standard_normals(keys: np.ndarray, steps: np.ndarray) -> np.ndarray:
 def _episode_keys(seed: int, first_observations: np.ndarray) -> np.ndarray:
     """(n,) noise keys: a hash of the driver's seed and the bits of each episode's first observation."""
     bits = np.ascontiguousarray(first_observations, dtype=np.float32).view(np.uint32).astype(np.uint64)
-    keys = _mix64(np.full(len(bits), np.uint64(seed & 0xFFFFFFFFFFFFFFFF), dtype=np.uint64))
+    keys = splitmix64(np.full(len(bits), np.uint64(seed & 0xFFFFFFFFFFFFFFFF), dtype=np.uint64))
     for column in bits.T:
-        keys = _mix64(keys ^ column)
+        keys = splitmix64(keys ^ column)
     return keys
 
 
@@ -253,10 +240,9 @@ class DriverParams:
     speed_band_mps: float = 1.5
 
     def __post_init__(self) -> None:
-        for name, low in (("delay_steps", 0), ("tau_steps", 1), ("order", 1)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
-                raise ValueError(f"DriverParams.{name} must be an integer >= {low}, got {value!r}")
+        check_non_negative_int(self.delay_steps, "DriverParams.delay_steps")
+        check_positive_int(self.tau_steps, "DriverParams.tau_steps")
+        check_positive_int(self.order, "DriverParams.order")
         for name in (
             "lookahead_time_s",
             "min_lookahead_m",
@@ -430,10 +416,10 @@ class HumanLikeDriver:
         """New commands (m, 2) and pedal modes (m,) of the cars deciding now."""
         p = self.params
         seen = history[:, p.delay_steps].astype(np.float64)
-        speed = seen[:, _V_ETA]
+        speed = seen[:, OBS_V_ETA]
         noise = _standard_normals(keys, steps)
         curvature = self.base.pursuit_curvature(seen)
-        yaw_rate = history[:, self._yaw_rows, _YAW_RATE].astype(np.float64) @ self._yaw_weights
+        yaw_rate = history[:, self._yaw_rows, OBS_YAW_RATE].astype(np.float64) @ self._yaw_weights
         steer = (
             self.base.steering_for(curvature, speed)
             + p.yaw_gain_s * (speed * curvature - yaw_rate)

@@ -55,16 +55,14 @@ N_STATE = 6
 # the kernels' working row appends cos/sin of psi (kept exact, so a step costs one sin/cos pair)
 COS_PSI, SIN_PSI = 6, 7
 N_CAR_ROW = 8
-STATE_NAMES = ("x_m", "y_m", "psi_rad", "v_xi_mps", "v_eta_mps", "yaw_rate_radps")
+VEHICLE_STATE_NAMES = ("x_m", "y_m", "psi_rad", "v_xi_mps", "v_eta_mps", "yaw_rate_radps")
 
 # --- packed parameter vector used by the compiled kernels (see VehicleParams.as_array) ----------
 (
-    P_MASS,
     P_INV_MASS,
     P_INV_YAW_INERTIA,
     P_LF,
     P_LR,
-    P_WHEELBASE,
     P_C_FRONT,
     P_C_REAR,
     P_FRONT_GRIP,
@@ -74,15 +72,14 @@ STATE_NAMES = ("x_m", "y_m", "psi_rad", "v_xi_mps", "v_eta_mps", "yaw_rate_radps
     P_MAX_POWER,
     P_N_SUBSTEPS,
     P_V_KINEMATIC,
-    P_V_DYNAMIC,
     P_GRIP_ACCEL,
     P_INV_BLEND_SPAN,
     P_INV_WHEELBASE,
     P_REAR_K2,
     P_REAR_K3,
     P_REAR_Z_SLIDE,
-) = range(22)
-N_PARAMS = 22
+) = range(19)
+N_PARAMS = 19
 
 
 @dataclass(frozen=True)
@@ -178,12 +175,10 @@ class VehicleParams:
     def as_array(self) -> np.ndarray:
         """The packed float64 vector the compiled kernels read (indices ``P_*`` of this module)."""
         p = np.empty(N_PARAMS)
-        p[P_MASS] = self.mass_kg
         p[P_INV_MASS] = 1.0 / self.mass_kg
         p[P_INV_YAW_INERTIA] = 1.0 / self.yaw_inertia_kgm2
         p[P_LF] = self.cg_to_front_m
         p[P_LR] = self.cg_to_rear_m
-        p[P_WHEELBASE] = self.wheelbase_m
         p[P_C_FRONT] = self.cornering_stiffness_front_npr
         p[P_C_REAR] = self.cornering_stiffness_rear_npr
         p[P_FRONT_GRIP] = self.friction_coefficient * self.front_load_n
@@ -193,7 +188,6 @@ class VehicleParams:
         p[P_MAX_POWER] = self.max_power_w
         p[P_N_SUBSTEPS] = self.n_substeps
         p[P_V_KINEMATIC] = self.kinematic_speed_mps
-        p[P_V_DYNAMIC] = self.dynamic_speed_mps
         p[P_GRIP_ACCEL] = self.friction_coefficient * self.gravity_mps2
         p[P_INV_BLEND_SPAN] = 1.0 / (self.dynamic_speed_mps - self.kinematic_speed_mps)
         p[P_INV_WHEELBASE] = 1.0 / self.wheelbase_m

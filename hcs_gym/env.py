@@ -8,11 +8,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from hcs_gym.dynamics import N_STATE, STATE_NAMES, VehicleParams
-from hcs_gym.road import N_PREVIEW, PREVIEW_HORIZON_M, PREVIEW_SPACING_M, RandomRoadConfig, Road
-from hcs_gym.simulation import (
-    C_PREV_DELTA,
-    C_PREV_FORCE,
+from hcs_gym.dynamics import N_STATE, VEHICLE_STATE_NAMES, VehicleParams
+from hcs_gym.layout import (
     COMMAND_SLICE,
     DEFAULT_LATERAL_PENALTY_MPS,
     DEFAULT_SPEED_MPS,
@@ -21,6 +18,23 @@ from hcs_gym.simulation import (
     END_REASONS,
     FORCE_MAX_N,
     FORCE_MIN_N,
+    N_PREVIEW,
+    OBS_PREVIEW,
+    OBS_SIZE,
+    PREVIEW_HORIZON_M,
+    PREVIEW_SPACING_M,
+    PREVIEW_X_SLICE,
+    PREVIEW_Y_SLICE,
+    SPIN_HEADING_ERROR_RAD,
+    SPIN_SIDESLIP_RAD,
+    STATE_SLICE,
+    STEER_LIMIT_RAD,
+)
+from hcs_gym.road import RandomRoadConfig, Road
+from hcs_gym.simulation import EnvConfig, Simulation
+from hcs_gym.simulation.columns import (
+    C_PREV_DELTA,
+    C_PREV_FORCE,
     I_ARC,
     I_CLIPPED,
     I_ENERGY,
@@ -28,24 +42,19 @@ from hcs_gym.simulation import (
     I_LAT,
     I_LON,
     I_OFFSET,
+    I_POSE,
     I_ROAD_LENGTH,
     I_SPEED,
     K_END,
     K_KEY,
     K_STEPS,
-    OBS_SIZE,
-    PREVIEW_X_SLICE,
-    PREVIEW_Y_SLICE,
-    SPIN_HEADING_ERROR_RAD,
-    SPIN_SIDESLIP_RAD,
-    STATE_SLICE,
-    STEER_LIMIT_RAD,
-    EnvConfig,
-    Simulation,
 )
 
 __all__ = [
     "COMMAND_SLICE",
+    "DEFAULT_LATERAL_PENALTY_MPS",
+    "DEFAULT_SPEED_MPS",
+    "DEFAULT_TIME_LIMIT_S",
     "DT_S",
     "END_REASONS",
     "FORCE_MAX_N",
@@ -58,9 +67,9 @@ __all__ = [
     "PREVIEW_Y_SLICE",
     "SPIN_HEADING_ERROR_RAD",
     "SPIN_SIDESLIP_RAD",
-    "STATE_NAMES",
     "STATE_SLICE",
     "STEER_LIMIT_RAD",
+    "VEHICLE_STATE_NAMES",
     "HCSDrivingEnv",
     "action_space",
     "observation_space",
@@ -82,8 +91,8 @@ def observation_space() -> spaces.Box:
     low[STATE_SLICE] = (-OBS_SPEED_BOUND_MPS, 0.0, -OBS_YAW_RATE_BOUND_RADPS)
     high[COMMAND_SLICE] = (STEER_LIMIT_RAD, FORCE_MAX_N)
     low[COMMAND_SLICE] = (-STEER_LIMIT_RAD, FORCE_MIN_N)
-    high[5:] = OBS_PREVIEW_BOUND_M
-    low[5:] = -OBS_PREVIEW_BOUND_M
+    high[OBS_PREVIEW:] = OBS_PREVIEW_BOUND_M
+    low[OBS_PREVIEW:] = -OBS_PREVIEW_BOUND_M
     return spaces.Box(low, high, dtype=np.float32)
 
 
@@ -206,7 +215,7 @@ class HCSDrivingEnv(gym.Env[np.ndarray, np.ndarray]):
     ``"road_length_m"``, and at the final step ``"end_reason"``.
 
     For recorders: ``env.unwrapped.car_state`` (np.ndarray (6,) float64 copy: x_m, y_m, psi_rad,
-    v_xi_mps, v_eta_mps, yaw_rate_radps - ``STATE_NAMES``), ``env.unwrapped.road`` (the episode's
+    v_xi_mps, v_eta_mps, yaw_rate_radps - ``VEHICLE_STATE_NAMES``), ``env.unwrapped.road`` (the episode's
     :class:`~hcs_gym.road.Road`; ``road.spec`` rebuilds it), ``env.unwrapped.elapsed_steps``
     (physics steps this episode) and ``env.unwrapped.episode_metadata`` (JSON-serialisable: reset
     seed and key, episode index, road seed and spec, initial state, the full env configuration -
@@ -334,7 +343,7 @@ class HCSDrivingEnv(gym.Env[np.ndarray, np.ndarray]):
     def _info(values: np.ndarray, end: int) -> dict[str, Any]:
         v = values[:, 0].tolist()
         info = {
-            "pose": np.array(v[0:3]),
+            "pose": np.array(v[I_POSE]),
             "arc_length_m": v[I_ARC],
             "lateral_offset_m": v[I_OFFSET],
             "heading_error_rad": v[I_HEADING],

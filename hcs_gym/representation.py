@@ -52,7 +52,7 @@ import gymnasium as gym
 import numpy as np
 
 from hcs_gym import ENV_ID
-from hcs_gym.env import (
+from hcs_gym.layout import (
     COMMAND_SLICE,
     DT_S,
     N_PREVIEW,
@@ -63,7 +63,7 @@ from hcs_gym.env import (
     STATE_SLICE,
 )
 
-STATE_NAMES = ("v_xi", "v_eta", "theta_dot")
+OBSERVED_STATE_NAMES = ("v_xi", "v_eta", "theta_dot")
 COMMAND_NAMES = ("delta", "P_f")
 _N_STATE = STATE_SLICE.stop - STATE_SLICE.start
 _N_COMMAND = COMMAND_SLICE.stop - COMMAND_SLICE.start
@@ -159,7 +159,7 @@ class InputRepresentation:
         def lag(h: int) -> str:
             return "k" if h == 0 else f"k-{h * self.tau}"
 
-        states = [f"{name}[{lag(h)}]" for name in STATE_NAMES for h in range(self.n_s - 1, -1, -1)]
+        states = [f"{name}[{lag(h)}]" for name in OBSERVED_STATE_NAMES for h in range(self.n_s - 1, -1, -1)]
         commands = [f"{name}[{lag(h)}]" for name in COMMAND_NAMES for h in range(self.n_c - 1, -1, -1)]
         points = [int(j) + 1 for j in self.road_indices]
         road = [f"x({j})" for j in points] + [f"y({j})" for j in points]

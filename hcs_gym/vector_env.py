@@ -2,9 +2,9 @@
 
 All N cars advance in one compiled kernel call per step (see :mod:`hcs_gym.simulation`), threaded
 over cars when there are more than ``SERIAL_MAX_CARS`` (64) of them (numba's OpenMP threads, started
-to wait passively, see :func:`hcs_gym.simulation.start_worker_threads`). Car i follows exactly - bit
-for bit - the trajectory of a single :class:`~hcs_gym.env.HCSDrivingEnv` reset with seed ``seed + i``
-(or ``seed[i]``) and driven with the same actions, through autoresets too.
+to wait passively, see :func:`hcs_gym.simulation.threads.start_worker_threads`). Car i follows
+exactly - bit for bit - the trajectory of a single :class:`~hcs_gym.env.HCSDrivingEnv` reset with
+seed ``seed + i`` (or ``seed[i]``) and driven with the same actions, through autoresets too.
 
 Autoreset modes (``metadata["autoreset_mode"]``), as Gymnasium's own vector envs define them:
 
@@ -32,22 +32,13 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from hcs_gym.checks import check_positive_int, is_integer
 from hcs_gym.dynamics import N_STATE
 from hcs_gym.env import action_space, observation_space
+from hcs_gym.layout import DEFAULT_LATERAL_PENALTY_MPS, DEFAULT_SPEED_MPS, DEFAULT_TIME_LIMIT_S, END_REASONS
 from hcs_gym.road import Road
-from hcs_gym.simulation import (
-    DEFAULT_LATERAL_PENALTY_MPS,
-    DEFAULT_SPEED_MPS,
-    DEFAULT_TIME_LIMIT_S,
-    END_REASONS,
-    I_ARC,
-    I_CLIPPED,
-    INFO_KEYS,
-    K_KEY,
-    EnvConfig,
-    Simulation,
-    StepOutput,
-)
+from hcs_gym.simulation import EnvConfig, Simulation, StepOutput
+from hcs_gym.simulation.columns import I_ARC, I_CLIPPED, I_POSE, INFO_KEYS, K_KEY
 
 _END_NAMES = np.array([None, *END_REASONS[1:]], dtype=object)
 
@@ -68,8 +59,7 @@ class HCSDrivingVectorEnv(VectorEnv):
         lateral_penalty_mps: float = DEFAULT_LATERAL_PENALTY_MPS,
         vehicle: dict[str, Any] | None = None,
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        num_envs = check_positive_int(num_envs, "num_envs")
         if render_mode is not None:
             raise ValueError(
                 f"HCSDrivingVectorEnv does not render (render_mode must be None, got {render_mode!r})"
@@ -81,7 +71,7 @@ class HCSDrivingVectorEnv(VectorEnv):
             raise ValueError(f"autoreset_mode must be one of {supported}, got {autoreset_mode!r}") from None
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
             raise ValueError(f"autoreset_mode {mode.value!r} is not supported (use NextStep or SameStep)")
-        self.num_envs = int(num_envs)
+        self.num_envs = num_envs
         self.render_mode = None
         self.autoreset_mode = mode
         self.metadata = {"autoreset_mode": mode, "render_modes": []}
@@ -167,7 +157,7 @@ class HCSDrivingVectorEnv(VectorEnv):
     def _seeds(self, seed: int | list[int | None] | None) -> list[int | None]:
         if seed is None:
             return [None] * self.num_envs
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        if is_integer(seed):
             return [int(seed) + i for i in range(self.num_envs)]
         seeds = list(seed)
         if len(seeds) != self.num_envs:
@@ -180,7 +170,7 @@ class HCSDrivingVectorEnv(VectorEnv):
         """Gymnasium-style batched info: each key an array over cars plus its ``_key`` mask."""
         info = out.info
         mask = mask if mask is self._all_true else mask.copy()
-        infos: dict[str, Any] = {"pose": info[0:3].T, "_pose": mask}
+        infos: dict[str, Any] = {"pose": info[I_POSE].T, "_pose": mask}
         for row, key in enumerate(INFO_KEYS, start=I_ARC):
             infos[key] = info[row] > 0.0 if row == I_CLIPPED else info[row]
             infos["_" + key] = mask

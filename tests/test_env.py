@@ -14,7 +14,8 @@ import pytest
 
 import hcs_gym
 from agents.scripted import LaneKeepingDriver
-from hcs_gym.env import (
+from hcs_gym.env import HCSDrivingEnv
+from hcs_gym.layout import (
     COMMAND_SLICE,
     DT_S,
     FORCE_MAX_N,
@@ -23,7 +24,6 @@ from hcs_gym.env import (
     PREVIEW_Y_SLICE,
     STATE_SLICE,
     STEER_LIMIT_RAD,
-    HCSDrivingEnv,
 )
 from hcs_gym.road import Road, episode_seed, random_road, s_curve
 
@@ -307,3 +307,83 @@ def test_rgb_array_rendering_returns_frames() -> None:
     env.reset(seed=1)
     assert env.render().shape == frame.shape
     env.close()
+
+
+def _module_constants() -> dict[str, set[str]]:
+    """Top-level names each loaded hcs_gym module assigns itself (not imports): where constants live."""
+    import ast
+    from pathlib import Path
+
+    defined: dict[str, set[str]] = {}
+    for name, module in list(sys.modules.items()):
+        if not name.startswith("hcs_gym") or getattr(module, "__file__", None) is None:
+            continue
+        names: set[str] = set()
+        for node in ast.parse(Path(module.__file__).read_text()).body:
+            targets = node.targets if isinstance(node, ast.Assign) else [getattr(node, "target", None)]
+            for target in targets:
+                for leaf in ast.walk(target) if target is not None else ():
+                    if isinstance(leaf, ast.Name):
+                        names.add(leaf.id)
+        defined[name] = names
+    return defined
+
+
+def _reached_modules(dispatcher: object, defined: dict[str, set[str]]) -> set[str]:
+    """Modules whose compiled functions or constants a kernel uses, through the kernels it calls too."""
+    import types
+
+    import numba
+
+    reached: set[str] = set()
+    pending, seen = [dispatcher], set()
+    while pending:
+        func = pending.pop().py_func
+        if func in seen:
+            continue
+        seen.add(func)
+        codes, names = [func.__code__], set()
+        while codes:
+            code = codes.pop()
+            names |= set(code.co_names)
+            codes += [c for c in code.co_consts if isinstance(c, types.CodeType)]
+        for name in names & set(func.__globals__):
+            value = func.__globals__[name]
+            if isinstance(value, numba.core.registry.CPUDispatcher):
+                reached.add(value.py_func.__module__)
+                pending.append(value)
+            elif isinstance(value, (int, float, np.number)):
+                reached |= {module for module, names in defined.items() if name in names}
+    return reached
+
+
+def test_kernel_cache_fingerprints_cover_every_module_the_kernels_use() -> None:
+    """numba's cache watches only a kernel's own file: a cached kernel that uses another module's compiled
+    functions or constants is built with its module's fingerprint in its closure, and that fingerprint
+    covers every such module (hcs_gym.kernel_cache); the env's step and reset drivers above all."""
+    import numba
+
+    import hcs_gym.vector_env  # noqa: F401  (loads every kernel of the env)
+    from hcs_gym.kernel_cache import kernel_dependencies, sources_fingerprint
+    from hcs_gym.simulation import kernels
+
+    defined = _module_constants()
+    checked = []
+    for module_name in sorted(defined):
+        module = sys.modules[module_name]
+        for value in vars(module).values():
+            if not isinstance(value, numba.core.registry.CPUDispatcher):
+                continue
+            if value.py_func.__module__ != module_name:
+                continue
+            others = _reached_modules(value, defined) - {module_name}
+            assert others <= set(kernel_dependencies(module_name)), (value, others)
+            if others and value.targetoptions.get("inline") != "always":
+                captured = [cell.cell_contents for cell in value.py_func.__closure__ or ()]
+                flat = [c for item in captured for c in (item if isinstance(item, tuple) else (item,))]
+                assert sources_fingerprint(module_name) in flat, value
+                checked.append(value.py_func.__name__)
+    assert {"step_cars", "reset_cars", "build_table", "generate_random_rows", "project_many"} <= set(checked)
+    driver_modules = _reached_modules(kernels.step_cars_serial, defined)
+    used = {"hcs_gym.dynamics", "hcs_gym.road.projection", "hcs_gym.road.random_rows", "hcs_gym.hashing"}
+    assert used | {"hcs_gym.layout", "hcs_gym.road.table", "hcs_gym.simulation.columns"} <= driver_modules

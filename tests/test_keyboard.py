@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hcs_gym.env import DT_S, FORCE_MAX_N, FORCE_MIN_N, STEER_LIMIT_RAD
+from hcs_gym.layout import DT_S, FORCE_MAX_N, FORCE_MIN_N, STEER_LIMIT_RAD
 from hcs_gym.recording import load, replay
 from hcs_gym.recording.keyboard import (
     ControlKeys,

@@ -13,7 +13,7 @@ import pytest
 
 import hcs_gym
 from agents.scripted import LaneKeepingDriver
-from hcs_gym.env import COMMAND_SLICE, DT_S, STATE_SLICE
+from hcs_gym.layout import COMMAND_SLICE, DT_S, STATE_SLICE
 from hcs_gym.recording import (
     SCHEMA_VERSION,
     DatasetError,

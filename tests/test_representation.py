@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 import hcs_gym
 from agents.scripted import preset
-from hcs_gym.env import OBS_SIZE, PREVIEW_SPACING_M
+from hcs_gym.layout import OBS_SIZE, PREVIEW_SPACING_M
 from hcs_gym.recording import DriverInfo, Perturbation, load, record
 from hcs_gym.representation import InputRepresentation, check_compatible, road_point_indices
 

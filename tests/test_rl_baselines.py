@@ -19,8 +19,8 @@ from agents.cli import main as cli_main
 from agents.rl import DEFAULTS, NormalizationState, RLPolicy, load_rl_policy, train_rl
 from agents.rl.policy import POLICY_FILE, POLICY_FORMAT, POLICY_FORMAT_VERSION
 from agents.rl.vec_env import HCSVecEnv, make_reference_vec_env
-from hcs_gym.env import FORCE_MAX_N, FORCE_MIN_N, STEER_LIMIT_RAD
 from hcs_gym.evaluation import evaluate
+from hcs_gym.layout import FORCE_MAX_N, FORCE_MIN_N, STEER_LIMIT_RAD
 from hcs_gym.road import random_road
 from hcs_gym.vector_env import HCSDrivingVectorEnv
 

@@ -10,16 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hcs_gym.road import (
-    N_PREVIEW,
-    PREVIEW_SPACING_M,
-    RandomRoadConfig,
-    Road,
-    from_highway_env,
-    random_road,
-    resolve_road,
-    s_curve,
-)
+from hcs_gym.layout import N_PREVIEW, PREVIEW_SPACING_M
+from hcs_gym.road import RandomRoadConfig, Road, from_highway_env, random_road, resolve_road, s_curve
 
 
 def body_to_world(points: np.ndarray, pose: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ import pytest
 from gymnasium import spaces
 
 import hcs_gym  # noqa: F401  (registers HCSDriving-v0)
-from hcs_gym.env import COMMAND_SLICE, PREVIEW_X_SLICE, PREVIEW_Y_SLICE, STATE_SLICE
+from hcs_gym.layout import COMMAND_SLICE, PREVIEW_X_SLICE, PREVIEW_Y_SLICE, STATE_SLICE
 from hcs_gym.similarity import HMMSimilarity, LearningMonitor, StochasticSimilarity, score_rollouts
 from hcs_gym.similarity.monitor import window_probabilities
 from hcs_gym.similarity.synthetic import AGGRESSIVE, CALM, synthetic_trajectory

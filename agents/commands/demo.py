@@ -131,7 +131,7 @@ def plot_commands(recorded: Any, model: Any, seconds: float, path: Path) -> Path
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from hcs_gym.env import DT_S
+    from hcs_gym.layout import DT_S
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 5), sharex=True, sharey="row", layout="constrained")
     for column, (run, who) in enumerate(((recorded, recorded.driver), (model, model.source))):

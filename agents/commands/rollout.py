@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
 
     import hcs_gym
     from agents.imitation.hcs import HCSAgent
-    from hcs_gym.env import DT_S
+    from hcs_gym.layout import DT_S
     from hcs_gym.recording import DriverInfo, EpisodeRun, record
     from hcs_gym.recording.recorder import random_road_options
 

@@ -34,7 +34,7 @@ from agents.compare.recipes import check_preset, demonstrations, preset_agent, s
 from agents.imitation.bc import BCAgent
 from agents.imitation.hcs import HCSAgent
 from agents.scripted import preset
-from hcs_gym.env import DT_S
+from hcs_gym.layout import DT_S
 
 IMITATION_KINDS = ("hcs", "bc")
 _SETTINGS_OPTIONS = ("n_envs", "action_repeat", "normalize_obs", "hyperparameters")

@@ -68,7 +68,7 @@ from agents.imitation.hcs import (
 from agents.imitation.policy import (
     check_deadband_setting,
 )
-from hcs_gym.env import DT_S
+from hcs_gym.layout import DT_S
 from hcs_gym.representation import InputRepresentation
 
 FORMAT_NAME = "hcs-gym/bc-agent"

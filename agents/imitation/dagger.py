@@ -28,7 +28,7 @@ import numpy as np
 
 from agents.imitation.hcs import EpisodeSource, load_episodes
 from agents.imitation.policy import COMMAND_HIGH, COMMAND_LOW
-from hcs_gym.env import COMMAND_SLICE
+from hcs_gym.layout import COMMAND_SLICE
 from hcs_gym.recording.recorder import Policy
 from hcs_gym.representation import EpisodeLike, InputRepresentation
 

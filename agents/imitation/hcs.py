@@ -61,7 +61,7 @@ from agents.imitation.policy import (
     open_loop_rms,
 )
 from agents.model_files import read_model_file, write_model_file
-from hcs_gym.env import COMMAND_SLICE
+from hcs_gym.layout import COMMAND_SLICE
 from hcs_gym.representation import EpisodeLike, InputRepresentation
 
 FORMAT_NAME = "hcs-gym/hcs-agent"

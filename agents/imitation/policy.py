@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hcs_gym.env import COMMAND_SLICE, FORCE_MAX_N, FORCE_MIN_N, OBS_SIZE, STEER_LIMIT_RAD
+from hcs_gym.layout import COMMAND_SLICE, FORCE_MAX_N, FORCE_MIN_N, OBS_SIZE, STEER_LIMIT_RAD
 from hcs_gym.representation import HistoryBuffer, InputRepresentation
 
 COMMAND_LOW = np.array([-STEER_LIMIT_RAD, FORCE_MIN_N])

@@ -26,7 +26,7 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from agents.rl.settings import Normalization, check_normalization
-from hcs_gym.env import (
+from hcs_gym.layout import (
     COMMAND_SLICE,
     N_PREVIEW,
     OBS_SIZE,

@@ -31,7 +31,8 @@ import hcs_gym
 from agents.rl.normalization import NormalizationState
 from agents.rl.settings import check_algorithm, check_positive_int
 from agents.rl.vec_env import ACTION_HIGH, ACTION_LOW, rescaled_action_space
-from hcs_gym.env import OBS_SIZE, action_space
+from hcs_gym.env import action_space
+from hcs_gym.layout import OBS_SIZE
 
 POLICY_FILE = "policy.json"
 MODEL_FILE = "model.zip"

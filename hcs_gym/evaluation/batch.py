@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from hcs_gym.env import COMMAND_SLICE, DT_S
 from hcs_gym.evaluation.trajectory import INVALID_ACTION, Trajectory
+from hcs_gym.layout import COMMAND_SLICE, DT_S
 from hcs_gym.road import Road
 from hcs_gym.vector_env import HCSDrivingVectorEnv
 

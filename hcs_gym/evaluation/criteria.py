@@ -46,8 +46,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from hcs_gym.env import FORCE_MAX_N, FORCE_MIN_N
 from hcs_gym.evaluation.trajectory import Trajectory
+from hcs_gym.layout import FORCE_MAX_N, FORCE_MIN_N
 
 MIN_DISTANCE_FOR_ENERGY_M = 1.0
 """Below this progress (m) energy per km is undefined (NaN) rather than huge."""

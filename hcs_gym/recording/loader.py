@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hcs_gym.env import COMMAND_SLICE, STATE_SLICE
+from hcs_gym.layout import COMMAND_SLICE, STATE_SLICE
 from hcs_gym.recording.schema import EpisodeMetadata
 from hcs_gym.recording.storage import (
     EPISODE_METADATA_ATTR,

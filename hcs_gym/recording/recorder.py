@@ -29,7 +29,7 @@ import gymnasium as gym
 import numpy as np
 
 import hcs_gym
-from hcs_gym.env import STATE_SLICE
+from hcs_gym.layout import STATE_SLICE
 from hcs_gym.recording.loader import INTENDED_ACTION_INFO
 from hcs_gym.recording.perturbation import Perturbation, PerturbationStream
 from hcs_gym.recording.schema import EpisodeMetadata, to_jsonable

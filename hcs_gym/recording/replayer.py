@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 import hcs_gym  # noqa: F401  (registers HCSDriving-v0)
-from hcs_gym.env import STATE_SLICE
+from hcs_gym.layout import STATE_SLICE
 from hcs_gym.recording.loader import Episode, load
 
 

@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 
 import hcs_gym
-from hcs_gym.env import DT_S
+from hcs_gym.layout import DT_S
 from hcs_gym.recording.keyboard import DEFAULT_RAMP_RATES, HumanDriver, InputTracker, RampRates
 from hcs_gym.recording.recorder import DriverInfo, EpisodeRun, commit, open_dataset, random_road_options
 from hcs_gym.recording.schema import SESSION_ENDED

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from hcs_gym.env import DT_S
+from hcs_gym.layout import DT_S
 from hcs_gym.similarity.measure import StochasticSimilarity
 from hcs_gym.similarity.trajectories import as_trajectory
 from hcs_gym.similarity.wrapper import resolve_reference

@@ -27,7 +27,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
-from hcs_gym.env import COMMAND_SLICE, STATE_SLICE
+from hcs_gym.layout import COMMAND_SLICE, STATE_SLICE
 from hcs_gym.similarity.features import n_full_frames
 from hcs_gym.similarity.measure import StochasticSimilarity
 from hcs_gym.similarity.trajectories import as_trajectory

@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from hcs_gym.env import STATE_SLICE
 from hcs_gym.evaluation import INVALID_ACTION
+from hcs_gym.layout import STATE_SLICE
 from hcs_gym.similarity_study.runs import Run, RunGroups
 from hcs_gym.similarity_study.study import model_label
 

@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from hcs_gym.env import COMMAND_SLICE, STATE_SLICE
 from hcs_gym.evaluation import COMPLETED, road_label
+from hcs_gym.layout import COMMAND_SLICE, STATE_SLICE
 
 N_STATES = STATE_SLICE.stop - STATE_SLICE.start
 N_COMMANDS = COMMAND_SLICE.stop - COMMAND_SLICE.start

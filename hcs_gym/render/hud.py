@@ -1,0 +1,179 @@
+"""The HUD of the driver's view: speed, steering and gas/brake read-outs, caller lines, the map inset."""
+
+from __future__ import annotations
+
+import importlib.util
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pygame
+
+from hcs_gym.layout import FORCE_MAX_N, FORCE_MIN_N, STEER_LIMIT_RAD
+from hcs_gym.render.palette import (
+    BRAKE_COLOUR,
+    CAR_MARKER_COLOUR,
+    FINISH_COLOUR,
+    GAS_COLOUR,
+    HUD_PANEL_COLOUR,
+    HUD_TEXT_COLOUR,
+    HUD_TRACK_COLOUR,
+    MAP_ROAD_COLOUR,
+)
+from hcs_gym.render.scene import RoadScene
+
+KMH_PER_MPS = 3.6
+MPH_PER_MPS = 3600.0 / 1609.344
+
+
+def _hud_font_path() -> str | None:
+    """DejaVu Sans Mono as shipped with matplotlib (fixed-width digits, has '●', 'δ', '°'), else None.
+
+    pygame's bundled freesansbold has no '●', the glyph a recorder shows next to "REC".
+    """
+    spec = importlib.util.find_spec("matplotlib")
+    if spec is None or spec.origin is None:
+        return None
+    path = Path(spec.origin).parent / "mpl-data" / "fonts" / "ttf" / "DejaVuSansMono.ttf"
+    return str(path) if path.is_file() else None
+
+
+class Hud:
+    """Speed, steering and gas/brake read-outs (bottom left), caller lines (top left), map box (top right).
+
+    All parts are opaque (an alpha blend costs more than the whole road on a 24-bit canvas) and kept in
+    the canvas's pixel format, so each is a plain copy.
+    """
+
+    def __init__(self, canvas: pygame.Surface) -> None:
+        self._canvas_format = canvas
+        width_px, height_px = canvas.get_size()
+        self.scale = s = height_px / 540.0
+        font_path = _hud_font_path()
+        self._fonts = {
+            size: pygame.font.Font(font_path, max(8, round(points * s)))
+            for size, points in (("large", 30), ("medium", 16), ("small", 12))
+        }
+        self.margin = round(10 * s)
+        self.panel_rect = pygame.Rect(
+            self.margin, height_px - self.margin - round(148 * s), round(310 * s), round(148 * s)
+        )
+        side = round(190 * s)
+        self.map_rect = pygame.Rect(width_px - side - self.margin, self.margin, side, side)
+        inset = round(14 * s)
+        bar_width = self.panel_rect.width - 4 * inset
+        self.steer_bar = pygame.Rect(2 * inset, round(74 * s), bar_width, round(8 * s))
+        self.force_bar = pygame.Rect(2 * inset, round(116 * s), bar_width, round(12 * s))
+        self._text_cache: dict[tuple[str, str], pygame.Surface] = {}
+        self._panel = self._static_panel()
+
+    def _static_panel(self) -> pygame.Surface:
+        """The panel's fixed parts: background, bar tracks, zero ticks and end labels."""
+        panel = pygame.Surface(self.panel_rect.size, 0, self._canvas_format)
+        panel.fill(HUD_PANEL_COLOUR)
+        steer, force = self.steer_bar, self.force_bar
+        for bar, zero_x in ((steer, steer.centerx), (force, self._force_zero_x())):
+            pygame.draw.rect(panel, HUD_TRACK_COLOUR, bar)
+            pygame.draw.line(panel, HUD_TEXT_COLOUR, (zero_x, bar.top - 3), (zero_x, bar.bottom + 2))
+        gap = round(6 * self.scale)
+        panel.blit(*self._label("L", midright=(steer.left - gap, steer.centery)))
+        panel.blit(*self._label("R", midleft=(steer.right + gap, steer.centery)))
+        panel.blit(*self._label("BRAKE", topleft=(force.left, force.bottom + 2)))
+        panel.blit(*self._label("GAS", topright=(force.right, force.bottom + 2)))
+        return panel
+
+    def _label(self, text: str, **anchor: tuple[int, int]) -> tuple[pygame.Surface, pygame.Rect]:
+        image = self._text("small", text)
+        return image, image.get_rect(**anchor)
+
+    def _force_zero_x(self) -> int:
+        """Panel x of P_f = 0 on the gas/brake bar (brake gets 8000/12000 of its length)."""
+        fraction = -FORCE_MIN_N / (FORCE_MAX_N - FORCE_MIN_N)
+        return self.force_bar.left + round(fraction * self.force_bar.width)
+
+    def _text(self, size: str, text: str) -> pygame.Surface:
+        """Rendered text, cached (the cache is emptied when it grows past a few hundred entries)."""
+        key = (size, text)
+        image = self._text_cache.get(key)
+        if image is None:
+            if len(self._text_cache) > 256:
+                self._text_cache.clear()
+            image = self._fonts[size].render(text, True, HUD_TEXT_COLOUR, HUD_PANEL_COLOUR)
+            image = image.convert(self._canvas_format)
+            self._text_cache[key] = image
+        return image
+
+    def draw(
+        self, canvas: pygame.Surface, speed_mps: float, steer_rad: float, force_N: float, lines: Sequence[str]
+    ) -> None:
+        s = self.scale
+        x0, y0 = self.panel_rect.topleft
+        left = x0 + round(14 * s)
+        canvas.blit(self._panel, (x0, y0))
+        speed = self._text("large", f"{speed_mps * KMH_PER_MPS:5.1f} km/h")
+        speed_rect = canvas.blit(speed, (left, y0 + round(8 * s)))
+        mph = self._text("medium", f"{speed_mps * MPH_PER_MPS:5.1f} mph")
+        canvas.blit(mph, mph.get_rect(bottomleft=(speed_rect.right + round(12 * s), speed_rect.bottom - 3)))
+        steer_text = f"steer {np.degrees(steer_rad):+5.1f}°  {steer_rad:+.3f} rad"
+        canvas.blit(self._text("medium", steer_text), (left, y0 + round(50 * s)))
+        # steering: + is to the left (counter-clockwise), so the marker moves left of centre
+        steer = self.steer_bar.move(x0, y0)
+        fraction = float(np.clip(steer_rad / STEER_LIMIT_RAD, -1.0, 1.0))
+        marker_x = steer.centerx - round(fraction * 0.5 * steer.width)
+        pygame.draw.rect(canvas, CAR_MARKER_COLOUR, (marker_x - 3, steer.top - 3, 6, steer.height + 6))
+        canvas.blit(self._text("medium", f"gas/brake  P_f {force_N:+6.0f} N"), (left, y0 + round(92 * s)))
+        # gas/brake: P_f over [FORCE_MIN_N, FORCE_MAX_N], filled from zero
+        force = self.force_bar.move(x0, y0)
+        zero_x = x0 + self._force_zero_x()
+        clipped = float(np.clip(force_N, FORCE_MIN_N, FORCE_MAX_N))
+        if clipped > 0:
+            length = round(clipped / FORCE_MAX_N * (force.right - zero_x))
+            pygame.draw.rect(canvas, GAS_COLOUR, (zero_x, force.top, length, force.height))
+        elif clipped < 0:
+            length = round(clipped / FORCE_MIN_N * (zero_x - force.left))
+            pygame.draw.rect(canvas, BRAKE_COLOUR, (zero_x - length, force.top, length, force.height))
+        y = self.margin
+        for line in lines:
+            image = self._text("medium", line)
+            box = image.get_rect(topleft=(self.margin, y)).inflate(round(12 * s), round(6 * s))
+            box.topleft = (self.margin, y)
+            canvas.fill(HUD_PANEL_COLOUR, box)
+            canvas.blit(image, image.get_rect(center=box.center))
+            y = box.bottom + round(4 * s)
+
+
+class MapInset:
+    """North-up map of the whole road fitted into a square, with the car drawn on it each frame."""
+
+    def __init__(self, scene: RoadScene, rect: pygame.Rect, canvas: pygame.Surface) -> None:
+        self.rect = rect
+        margin = 0.08 * rect.width
+        low, high = scene.points.min(axis=0), scene.points.max(axis=0)
+        extent = max(float((high - low).max()), 1e-9)
+        self.scale = (rect.width - 2 * margin) / extent
+        self.centre_m = 0.5 * (low + high)
+        self.picture = pygame.Surface(rect.size, 0, canvas)
+        self.picture.fill(HUD_PANEL_COLOUR)
+        pygame.draw.rect(self.picture, HUD_TRACK_COLOUR, self.picture.get_rect(), 1)
+        stride = max(1, len(scene.points) // 2000)  # a map needs no more vertices than that
+        outline = (self.to_map(scene.points[::stride]) - np.array(rect.topleft)).tolist()
+        line_px = max(3, round(scene.width_m * self.scale))
+        pygame.draw.lines(self.picture, MAP_ROAD_COLOUR, False, outline, line_px)
+        for point, colour in ((outline[0], GAS_COLOUR), (outline[-1], FINISH_COLOUR)):
+            pygame.draw.circle(self.picture, colour, point, line_px + 1)
+
+    def to_map(self, points_world: np.ndarray) -> np.ndarray:
+        """World points (..., 2) -> canvas pixels (..., 2), world +y up."""
+        relative = (points_world - self.centre_m) * self.scale
+        return np.array(self.rect.center) + np.stack([relative[..., 0], -relative[..., 1]], axis=-1)
+
+    def draw(self, canvas: pygame.Surface, pose: np.ndarray) -> None:
+        canvas.blit(self.picture, self.rect)
+        size = 0.07 * self.rect.width
+        heading = np.array([np.cos(pose[2]), -np.sin(pose[2])])  # screen rows grow downwards
+        side = np.array([-heading[1], heading[0]])
+        centre = self.to_map(pose[:2])
+        triangle = np.array([heading, -0.6 * heading + 0.6 * side, -0.6 * heading - 0.6 * side])
+        outline = (centre + size * triangle).tolist()
+        pygame.draw.polygon(canvas, CAR_MARKER_COLOUR, outline)
+        pygame.draw.polygon(canvas, HUD_PANEL_COLOUR, outline, 1)

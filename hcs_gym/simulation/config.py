@@ -1,0 +1,107 @@
+"""The env's configuration: :class:`EnvConfig` and the checks of start speeds and roads."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from hcs_gym.checks import check_positive_int
+from hcs_gym.dynamics import DEFAULT_VEHICLE, VehicleParams
+from hcs_gym.layout import (
+    DEFAULT_LATERAL_PENALTY_MPS,
+    DEFAULT_SPEED_MPS,
+    DEFAULT_TIME_LIMIT_S,
+    DT_S,
+    PREVIEW_HORIZON_M,
+)
+from hcs_gym.road.geometry import Road
+from hcs_gym.road.random_road import RandomRoadConfig
+from hcs_gym.road.resolve import resolve_road
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that fixes an env's dynamics, roads and scoring (validated; see HCSDrivingEnv)."""
+
+    road: Road | None = None
+    random_road: RandomRoadConfig = field(default_factory=RandomRoadConfig)
+    speed_mps: float = DEFAULT_SPEED_MPS
+    action_repeat: int = 1
+    time_limit_s: float = DEFAULT_TIME_LIMIT_S
+    lateral_penalty_mps: float = DEFAULT_LATERAL_PENALTY_MPS
+    vehicle: VehicleParams = DEFAULT_VEHICLE
+
+    @classmethod
+    def build(
+        cls,
+        road: Any = None,
+        random_road: RandomRoadConfig | Mapping[str, Any] | None = None,
+        speed_mps: float = DEFAULT_SPEED_MPS,
+        action_repeat: int = 1,
+        time_limit_s: float = DEFAULT_TIME_LIMIT_S,
+        lateral_penalty_mps: float = DEFAULT_LATERAL_PENALTY_MPS,
+        vehicle: VehicleParams | Mapping[str, Any] | None = None,
+    ) -> EnvConfig:
+        """Validate the env's keyword arguments (ValueError naming the argument)."""
+        if isinstance(vehicle, Mapping):
+            vehicle = VehicleParams(**vehicle)
+        vehicle = vehicle or DEFAULT_VEHICLE
+        if isinstance(random_road, Mapping):
+            random_road = RandomRoadConfig(**random_road)
+        random_road = random_road or RandomRoadConfig()
+        action_repeat = check_positive_int(action_repeat, "action_repeat")
+        if not (math.isfinite(time_limit_s) and time_limit_s > 0.0):
+            raise ValueError(f"time_limit_s must be finite and > 0, got {time_limit_s!r}")
+        if not (math.isfinite(lateral_penalty_mps) and lateral_penalty_mps >= 0.0):
+            raise ValueError(f"lateral_penalty_mps must be finite and >= 0, got {lateral_penalty_mps!r}")
+        resolved = check_road(resolve_road(road), "road")
+        return cls(
+            resolved,
+            random_road,
+            check_speed(speed_mps, vehicle, "speed_mps"),
+            action_repeat,
+            float(time_limit_s),
+            float(lateral_penalty_mps),
+            vehicle,
+        )
+
+    @property
+    def time_limit_steps(self) -> int:
+        """Physics steps (of DT_S) before the episode is truncated."""
+        return round(self.time_limit_s / DT_S)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable description (the road as its spec)."""
+        return {
+            "road": None if self.road is None else self.road.spec,
+            "random_road": self.random_road.to_dict(),
+            "speed_mps": self.speed_mps,
+            "action_repeat": self.action_repeat,
+            "time_limit_s": self.time_limit_s,
+            "lateral_penalty_mps": self.lateral_penalty_mps,
+            "vehicle": self.vehicle.to_dict(),
+        }
+
+
+def check_speed(speed_mps: Any, vehicle: VehicleParams, name: str) -> float:
+    """A start speed in [0, top speed] m/s, else ValueError naming ``name``."""
+    try:
+        speed = float(speed_mps)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number of m/s, got {speed_mps!r}") from None
+    top = vehicle.top_speed_mps()
+    if not (math.isfinite(speed) and 0.0 <= speed <= top):
+        raise ValueError(f"{name} must be in [0, {top:.2f}] m/s (the car's top speed), got {speed_mps!r}")
+    return speed
+
+
+def check_road(road: Road | None, name: str) -> Road | None:
+    """Reject roads shorter than the preview horizon."""
+    if road is not None and road.length_m < PREVIEW_HORIZON_M:
+        raise ValueError(
+            f"{name} is {road.length_m:.1f} m long, shorter than the {PREVIEW_HORIZON_M:.0f} m preview "
+            "horizon"
+        )
+    return road
