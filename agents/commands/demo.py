@@ -138,7 +138,7 @@ def skill_table(drivers: Sequence[str], models: Mapping[str, Any], roads: Sequen
 def trace_commands(run: Any, seconds: float) -> Any:
     """The (T, 2) commands (delta rad, P_f N) of the first ``seconds`` of ``run`` (a similarity-study
     Run): what Fig. 5 draws."""
-    from hcs_gym.env import DT_S
+    from hcs_gym.layout import DT_S
 
     return run.commands[: round(seconds / DT_S)]
 
@@ -172,8 +172,8 @@ def traces_summary(pairs: Sequence[tuple[Any, Any]], seconds: float) -> Any:
     RMS and largest |delta| (rad) and the RMS P_f (N) of the commands drawn."""
     import numpy as np
 
-    from hcs_gym.env import DT_S
     from hcs_gym.evaluation import Table
+    from hcs_gym.layout import DT_S
 
     rows = []
     for recorded, model in pairs:
@@ -202,7 +202,7 @@ def plot_commands(recorded: Any, model: Any, seconds: float, path: Path) -> Path
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from hcs_gym.env import DT_S
+    from hcs_gym.layout import DT_S
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 5), sharex=True, sharey="row", layout="constrained")
     for column, (run, who) in enumerate(((recorded, recorded.driver), (model, model.source))):

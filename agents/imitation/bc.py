@@ -68,8 +68,8 @@ from agents.imitation.demonstrations import (
 )
 from agents.imitation.policy import RepresentationPolicy, check_deadband_setting
 from hcs_gym.checks import NotFittedError, check_positive_int
-from hcs_gym.env import DT_S
 from hcs_gym.files import read_model_file, write_model_file
+from hcs_gym.layout import DT_S
 from hcs_gym.representation import InputRepresentation
 
 FORMAT_NAME = "hcs-gym/bc-agent"

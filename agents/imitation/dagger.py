@@ -29,7 +29,7 @@ import numpy as np
 from agents.imitation.demonstrations import EpisodeSource, load_episodes
 from agents.imitation.policy import COMMAND_HIGH, COMMAND_LOW
 from hcs_gym.checks import check_non_negative_int
-from hcs_gym.env import COMMAND_SLICE
+from hcs_gym.layout import COMMAND_SLICE
 from hcs_gym.recording.recorder import Policy
 from hcs_gym.representation import EpisodeLike, InputRepresentation
 

@@ -14,7 +14,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from hcs_gym.env import COMMAND_SLICE
+from hcs_gym.layout import COMMAND_SLICE
 from hcs_gym.representation import EpisodeLike, InputRepresentation
 
 EpisodeSource = EpisodeLike | str | os.PathLike[str]

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from agents.imitation.demonstrations import EpisodeSource, load_episodes, training_set
-from hcs_gym.env import COMMAND_SLICE, FORCE_MAX_N, FORCE_MIN_N, OBS_SIZE, STEER_LIMIT_RAD
+from hcs_gym.layout import COMMAND_SLICE, FORCE_MAX_N, FORCE_MIN_N, OBS_SIZE, STEER_LIMIT_RAD
 from hcs_gym.representation import HistoryBuffer, InputRepresentation
 
 COMMAND_LOW = np.array([-STEER_LIMIT_RAD, FORCE_MIN_N])

@@ -27,7 +27,8 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from agents.rl.settings import Normalization, check_normalization
-from hcs_gym.env import (
+from hcs_gym.files import read_model_file, write_model_file
+from hcs_gym.layout import (
     COMMAND_SLICE,
     N_PREVIEW,
     OBS_SIZE,
@@ -35,7 +36,6 @@ from hcs_gym.env import (
     PREVIEW_X_SLICE,
     PREVIEW_Y_SLICE,
 )
-from hcs_gym.files import read_model_file, write_model_file
 
 NORMALIZATION_FILE = "normalization.npz"
 NORMALIZATION_FORMAT = "hcs-gym/rl-normalization"
