@@ -8,7 +8,7 @@ export SDL_AUDIODRIVER ?= dummy
 export MPLBACKEND ?= Agg
 export PYGAME_HIDE_SUPPORT_PROMPT := 1
 
-.PHONY: demo test lint bench recordings clean
+.PHONY: demo test lint bench reproduce recordings clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -27,8 +27,12 @@ lint: $(STAMP)
 	$(BIN)/ruff check hcs_gym agents tests benchmarks experiments recordings
 	$(BIN)/ruff format --check hcs_gym agents tests benchmarks experiments recordings
 
+# Every speed benchmark, then every reproduction of the article, each with its defaults (reproduce: hours).
 bench: $(STAMP)
 	for script in benchmarks/*.py; do $(BIN)/python $$script || exit 1; done
+
+reproduce: $(STAMP)
+	for script in experiments/*.py; do $(BIN)/python $$script || exit 1; done
 
 recordings: $(STAMP)
 	$(BIN)/python recordings/make_recordings.py

@@ -17,9 +17,6 @@ machine is shared). Targets: single-env steps/s >= Pendulum-v1's in the same run
 
 from __future__ import annotations
 
-import argparse
-import os
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -27,84 +24,62 @@ import gymnasium as gym
 import numpy as np
 
 import hcs_gym
+from hcs_gym.reporting import (
+    ACTION_BLOCK,
+    BASELINE_ENV_ID,
+    StepRun,
+    machine_line,
+    markdown_table,
+    random_actions,
+    script_parser,
+    time_env_steps,
+    timed_blocks,
+)
 
 VECTOR_SIZES = (1, 64, 1024, 4096)
 VECTOR_TARGET_CAR_STEPS = 5_000_000
-ACTION_BLOCK = 256
 
 
 @dataclass
 class Measurement:
     name: str
     n_cars: int
-    steps: int
-    seconds: float
-    episodes_ended: int
+    run: StepRun
 
     @property
     def steps_per_s(self) -> float:
-        return self.steps / self.seconds
+        return self.run.steps_per_s
 
     @property
     def car_steps_per_s(self) -> float:
         return self.steps_per_s * self.n_cars
 
 
-def _random_actions(space: gym.spaces.Box, shape: tuple[int, ...], rng: np.random.Generator) -> np.ndarray:
-    return rng.uniform(space.low, space.high, size=(*shape, *space.shape)).astype(space.dtype)
-
-
 def time_single(make: Callable[[], gym.Env], name: str, seconds: float) -> Measurement:
     """Step one env for ``seconds``, resetting at every episode end."""
-    env = make()
-    rng = np.random.default_rng(0)
-    actions = _random_actions(env.action_space, (ACTION_BLOCK,), rng)
-    env.reset(seed=0)
-    for k in range(50):  # warm-up: compilation, caches, the passive checker's first step
-        _, _, terminated, truncated, _ = env.step(actions[k])
-        if terminated or truncated:
-            env.reset()
-    env.reset(seed=1)
-    steps = ended = 0
-    start = time.perf_counter()
-    deadline = start + seconds
-    while True:
-        for k in range(ACTION_BLOCK):
-            _, _, terminated, truncated, _ = env.step(actions[k])
-            if terminated or truncated:
-                ended += 1
-                env.reset()
-        steps += ACTION_BLOCK
-        now = time.perf_counter()
-        if now >= deadline:
-            break
-    env.close()
-    return Measurement(name, 1, steps, now - start, ended)
+    return Measurement(name, 1, time_env_steps(make, seconds))
 
 
 def time_vector(n_cars: int, seconds: float) -> Measurement:
     """Step the native vector env for ``seconds`` (autoresets inside)."""
     env = gym.make_vec(hcs_gym.ENV_ID, num_envs=n_cars, vectorization_mode="vector_entry_point")
-    rng = np.random.default_rng(0)
     block = max(4, ACTION_BLOCK // max(1, n_cars // 64))
-    actions = _random_actions(env.single_action_space, (block, n_cars), rng)
+    actions = random_actions(env.single_action_space, (block, n_cars), np.random.default_rng(0))
     env.reset(seed=0)
     for k in range(10):
         env.step(actions[k % block])
     env.reset(seed=1)
-    steps = ended = 0
-    start = time.perf_counter()
-    deadline = start + seconds
-    while True:
-        for k in range(block):
-            _, _, terminated, truncated, _ = env.step(actions[k])
+
+    def step_block() -> int:
+        ended = 0
+        for action in actions:
+            _, _, terminated, truncated, _ = env.step(action)
             ended += int(np.count_nonzero(terminated | truncated))
-        steps += block
-        now = time.perf_counter()
-        if now >= deadline:
-            break
+        return ended
+
+    run = timed_blocks(step_block, block, seconds)
     env.close()
-    return Measurement(f"HCSDriving-v0 vector (N={n_cars})", n_cars, steps, now - start, ended)
+    return Measurement(f"HCSDriving-v0 vector (N={n_cars})", n_cars, run)
 
 
 def best_of(repeats: int, run: Callable[[], Measurement]) -> Measurement:
@@ -112,7 +87,7 @@ def best_of(repeats: int, run: Callable[[], Measurement]) -> Measurement:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__)
     parser.add_argument("--seconds", type=float, default=2.0, help="minimum timed seconds per run")
     parser.add_argument("--repeats", type=int, default=3, help="runs per configuration (best counts)")
     args = parser.parse_args()
@@ -128,7 +103,9 @@ def main() -> int:
         *(best_of(args.repeats, lambda n=n: time_vector(n, args.seconds)) for n in VECTOR_SIZES),
         best_of(
             args.repeats,
-            lambda: time_single(lambda: gym.make("Pendulum-v1"), "Pendulum-v1 (gym.make)", args.seconds),
+            lambda: time_single(
+                lambda: gym.make(BASELINE_ENV_ID), f"{BASELINE_ENV_ID} (gym.make)", args.seconds
+            ),
         ),
         best_of(
             1,
@@ -137,20 +114,32 @@ def main() -> int:
             ),
         ),
     ]
-    pendulum = next(m for m in results if m.name.startswith("Pendulum"))
+    pendulum = next(m for m in results if m.name.startswith(BASELINE_ENV_ID))
     single = results[0]
-    load = os.getloadavg()
     print(
         f"\nenv_throughput: best of {args.repeats} x >= {args.seconds:g} s, random actions, resets in the "
-        f"loop; {os.cpu_count()} CPUs, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}\n"
+        f"loop; the same-run baseline is the Pendulum-v1 row\n{machine_line(baseline_s=None)}\n"
     )
-    print("| environment | cars | steps/s | car-steps/s | car-steps/s vs Pendulum-v1 | episodes ended |")
-    print("|---|---:|---:|---:|---:|---:|")
-    for m in results:
-        print(
-            f"| {m.name} | {m.n_cars} | {m.steps_per_s:,.0f} | {m.car_steps_per_s:,.0f} | "
-            f"{m.car_steps_per_s / pendulum.car_steps_per_s:,.2f} | {m.episodes_ended:,} |"
-        )
+    columns = [
+        "environment",
+        "cars",
+        "steps/s",
+        "car-steps/s",
+        "car-steps/s vs Pendulum-v1",
+        "episodes ended",
+    ]
+    rows = [
+        [
+            m.name,
+            m.n_cars,
+            f"{m.steps_per_s:,.0f}",
+            f"{m.car_steps_per_s:,.0f}",
+            f"{m.car_steps_per_s / pendulum.car_steps_per_s:,.2f}",
+            f"{m.run.episodes_ended:,}",
+        ]
+        for m in results
+    ]
+    print(markdown_table(rows, columns, align="lrrrrr"))
     big = next(m for m in results if m.n_cars == max(VECTOR_SIZES))
     print(
         f"\nsingle env / Pendulum-v1 steps/s: {single.steps_per_s / pendulum.steps_per_s:.2f} (target >= 1)"

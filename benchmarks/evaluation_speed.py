@@ -20,7 +20,6 @@ Usage: ``python benchmarks/evaluation_speed.py [--roads 16] [--length 1000] [--b
 
 from __future__ import annotations
 
-import argparse
 import time
 from collections.abc import Callable
 from typing import Any
@@ -31,6 +30,7 @@ import numpy as np
 import hcs_gym
 from agents.scripted import LaneKeepingDriver
 from hcs_gym.evaluation import Trajectory, evaluate, skill_criteria
+from hcs_gym.reporting import machine_line, markdown_table, script_parser
 from hcs_gym.road import random_road
 
 
@@ -88,7 +88,7 @@ def timed(function: Callable[[], Any]) -> tuple[float, Any]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__)
     parser.add_argument("--roads", type=int, default=16)
     parser.add_argument("--length", type=float, default=1000.0)
     parser.add_argument("--batch", type=int, default=8)
@@ -112,14 +112,17 @@ def main() -> None:
     results = [(name, *timed(run)) for name, run in rows]
     reference_time, reference_steps = results[0][1], results[0][2]
     total = sum(reference_steps)
-    print(f"{args.roads} roads x {args.length:.0f} m, LaneKeepingDriver, {total} car-steps in all\n")
-    print(f"| {'method':<38} | time (s) | car-steps/s | speed-up vs gym loop |")
-    print(f"|{'-' * 40}|---------:|------------:|---------------------:|")
+    print(f"{args.roads} roads x {args.length:.0f} m, LaneKeepingDriver, {total} car-steps in all")
+    print(f"{machine_line()}\n")
+    lines, different = [], []
     for name, seconds, steps in results:
         same = sorted(steps) == sorted(reference_steps) or (name.startswith("SB3") and sum(steps) == total)
-        flag = "" if same else "  (different episodes!)"
-        speed_up = reference_time / seconds
-        print(f"| {name:<38} | {seconds:8.2f} | {total / seconds:11.0f} | {speed_up:20.2f} |{flag}")
+        if not same:
+            different.append(name)
+        lines.append([name, f"{seconds:.2f}", f"{total / seconds:.0f}", f"{reference_time / seconds:.2f}"])
+    print(markdown_table(lines, ["method", "time (s)", "car-steps/s", "speed-up vs gym loop"], align="lrrr"))
+    for name in different:
+        print(f"{name}: different episodes!")
 
 
 if __name__ == "__main__":

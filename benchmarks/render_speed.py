@@ -17,7 +17,6 @@ table; it is not a test.
 
 from __future__ import annotations
 
-import argparse
 import os
 import time
 import warnings
@@ -32,6 +31,7 @@ import numpy as np
 
 import hcs_gym
 from hcs_gym.render import Renderer
+from hcs_gym.reporting import machine_line, markdown_table, script_parser
 from hcs_gym.road import random_road
 
 SPEED_MPS = 25.0
@@ -98,7 +98,7 @@ def env_case(env_id: str, label: str) -> Case:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__)
     parser.add_argument("--frames", type=int, default=300, help="timed frames per run")
     parser.add_argument("--repeats", type=int, default=3, help="runs per case; the best is reported")
     args = parser.parse_args()
@@ -114,21 +114,19 @@ def main() -> None:
         for case in cases:
             case.run(args.frames)
     peer_rate = cases[-1].best_rate
-    load = os.getloadavg()[0]
     print(
-        f"hcs_gym {hcs_gym.__version__}; load average {load:.2f}; "
-        f"best of {args.repeats} runs of {args.frames} frames, cases taken in turn"
+        f"hcs_gym {hcs_gym.__version__}; best of {args.repeats} runs of {args.frames} frames, "
+        f"cases taken in turn\n{machine_line()}"
     )
-    print(f"| {'renderer':<46} | {'frame':>9} | {'frames/s':>9} | {'Mpx/s':>7} | {'vs peer':>7} |")
-    print(f"|{'-' * 48}|{'-' * 10}:|{'-' * 10}:|{'-' * 8}:|{'-' * 8}:|")
+    rows = []
     for case in cases:
         (width, height), rate = case.size, case.best_rate
         megapixels = rate * width * height / 1e6
-        print(
-            f"| {case.label:<46} | {width:>4}x{height:<4} | {rate:>9.0f} | {megapixels:>7.1f} |"
-            f" {rate / peer_rate:>7.2f} |"
+        rows.append(
+            [case.label, f"{width}x{height}", f"{rate:.0f}", f"{megapixels:.1f}", f"{rate / peer_rate:.2f}"]
         )
         case.close()
+    print(markdown_table(rows, ["renderer", "frame", "frames/s", "Mpx/s", "vs peer"], align="lrrrr"))
 
 
 if __name__ == "__main__":

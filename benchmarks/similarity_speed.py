@@ -13,14 +13,14 @@ per symbol. Rows:
   iterations) by both libraries.
 
 Numba compilation is excluded (one warm-up call). Times are the median of ``--repeats`` runs; the
-machine is shared, so the load average is printed and ratios are the figure that travels.
+machine is shared, so the machine line (load average, a same-run Pendulum-v1 baseline) is printed
+and ratios are the figure that travels.
 
     .venv/bin/python benchmarks/similarity_speed.py [--repeats 7] [--json runs/benchmarks/similarity.json]
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import time
@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 from hmmlearn.hmm import CategoricalHMM
 
+from hcs_gym.reporting import machine_line, script_parser
 from hcs_gym.similarity import HMMSettings, StochasticSimilarity, Symboliser
 from hcs_gym.similarity.hmm import DEFAULT_RESTARTS, DEFAULT_TOL, baum_welch, random_start
 from hcs_gym.similarity.synthetic import AGGRESSIVE, CALM, DrivingStyle, synthetic_trajectory
@@ -71,7 +72,7 @@ def hmmlearn_model(start, n_iter: int, tol: float, implementation: str) -> Categ
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__)
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--json", type=Path, default=None, help="also write the figures to this JSON file")
     args = parser.parse_args()
@@ -146,7 +147,9 @@ def main() -> int:
         f"hcs_gym.similarity speed: {N_SAMPLES} samples x 5 dims -> {symbols.size} symbols, codebook "
         f"{fitted.n_symbols}, 8 states, {DEFAULT_RESTARTS} restarts, tol {DEFAULT_TOL} nats/symbol"
     )
-    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; median of {args.repeats} runs\n")
+    machine = machine_line()
+    results["machine"] = machine
+    print(f"{machine}; median of {args.repeats} runs\n")
     print(f"{'pipeline step':<38}{'wall':>10}{'cpu':>10}  {'target':<9}{'met':>4}")
     for name, wall, cpu, target in rows:
         verdict = ("yes" if wall <= target else "NO") if target is not None else ""

@@ -25,7 +25,6 @@ PNG plot to ``--out``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import time
@@ -34,6 +33,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from hcs_gym.reporting import add_out_argument, machine_line, script_parser
 
 PAPER_TABLES = Path(__file__).resolve().parents[1] / "docs" / "article" / "tables.json"
 FUNCTIONS: dict[str, tuple[Callable[[np.ndarray], np.ndarray], float]] = {
@@ -418,14 +419,12 @@ def plot_table1(rows: list[dict], trials: int, path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__)
     parser.add_argument("--quick", action="store_true", help="5 trials and a small driving fit")
     parser.add_argument("--trials", type=int, default=None, help="trials per row (default 25, --quick 5)")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes for the tables (default 2)")
     parser.add_argument("--skip-driving", action="store_true", help="leave out the driving-size fit")
-    parser.add_argument(
-        "--out", type=Path, default=Path("runs/cascade_tables"), help="JSON and PNG output folder"
-    )
+    add_out_argument(parser, "runs/cascade_tables", help="JSON and PNG output folder")
     args = parser.parse_args(argv)
     trials = args.trials or (5 if args.quick else 25)
     paper = json.loads(PAPER_TABLES.read_text())
@@ -454,7 +453,8 @@ def main(argv: list[str] | None = None) -> int:
         size = (5000, 2000, 10) if args.quick else (20000, 5000, 30)
         driving = driving_benchmark(*size, n_candidates=8, torch_budget_s=120.0 if args.quick else 600.0)
 
-    lines = [text1, text2, "", "Speed (2 cores; peers measured in the same run)"]
+    machine = machine_line()
+    lines = [text1, text2, "", "Speed (peers measured in the same run)", f"  {machine}"]
     ratio = single["ndekf"] / single["quickprop"]
     lines.append(
         f"  one 10-unit network, 1500 f1 points, one thread: NDEKF {single['ndekf']:.2f} s (target <= 1 s); "
@@ -474,6 +474,7 @@ def main(argv: list[str] | None = None) -> int:
     report.update(
         {
             "load_average_end": os.getloadavg(),
+            "machine": machine,
             "single_fit_seconds": single,
             "table1_seconds": table1_seconds,
             "table2_seconds": table2_seconds,

@@ -16,24 +16,28 @@ wall time and the load average before and after (other jobs may share the cores)
 
 from __future__ import annotations
 
-import argparse
 import os
 import shlex
 import sys
 import time
-from pathlib import Path
 
 from agents.compare import compare
 from agents.scripted import PRESETS
+from hcs_gym.reporting import (
+    add_out_argument,
+    add_presets_argument,
+    add_roads_arguments,
+    machine_line,
+    script_parser,
+)
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--presets", nargs="+", default=list(PRESETS), choices=list(PRESETS))
+    parser = script_parser(__doc__)
+    add_presets_argument(parser, PRESETS)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--roads", type=int, default=20, help="unseen 2 km roads (default 20)")
-    parser.add_argument("--road-seed", type=int, default=5000)
-    parser.add_argument("--out", type=Path, default=Path("runs/compare"))
+    add_roads_arguments(parser)
+    add_out_argument(parser, "runs/compare")
     args = parser.parse_args()
     load_before, start = os.getloadavg()[0], time.perf_counter()
     result = compare(
@@ -56,7 +60,7 @@ def main() -> int:
     )
     print(
         f"wall time {wall_s / 60:.1f} min (cached models are loaded, not retrained); load average "
-        f"{load_before:.1f} before, {os.getloadavg()[0]:.1f} after, on {os.cpu_count()} cores"
+        f"{load_before:.1f} before, {os.getloadavg()[0]:.1f} after\n{machine_line()}"
     )
     print(f"files → {args.out}: " + ", ".join(path.name for path in result.files))
     return 0

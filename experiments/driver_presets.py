@@ -20,7 +20,6 @@ first 40 s of each preset's shipped test recording on road 200: the styles side 
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import time
 from dataclasses import dataclass
@@ -30,10 +29,11 @@ import numpy as np
 from scipy.stats import ks_2samp
 
 from agents.scripted import PRESETS, LaneKeepingDriver, preset
+from hcs_gym.recording.shipped import shipped_dataset
+from hcs_gym.reporting import add_out_argument, add_seed_argument, machine_line, script_parser
 from hcs_gym.vector_env import HCSDrivingVectorEnv
 
 PEER = "lane-keeper"
-RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
 MPS_TO_MPH = 3600.0 / 1609.344
 
 
@@ -116,9 +116,16 @@ def plot(drives: dict[str, Drive], out: Path) -> Path:
     return path
 
 
-def plot_traces(recordings: Path, out: Path, seconds: float = 40.0) -> Path | None:
+def plot_traces(out: Path, seconds: float = 40.0) -> Path | None:
     """Steering and force of each preset's first shipped test episode (the same road for all):
-    the styles side by side, like the source-data halves of the article's Fig. 5."""
+    the styles side by side, like the source-data halves of the article's Fig. 5; None without the
+    shipped recordings."""
+    try:
+        paths = {name: shipped_dataset(name, "test") for name in PRESETS}
+    except FileNotFoundError:
+        return None
+    if not all(path.exists() for path in paths.values()):
+        return None
     import matplotlib
 
     matplotlib.use("Agg")
@@ -127,10 +134,7 @@ def plot_traces(recordings: Path, out: Path, seconds: float = 40.0) -> Path | No
     from hcs_gym.recording import load
 
     fig, axes = plt.subplots(2, 1, figsize=(13, 6), sharex=True)
-    for name in PRESETS:
-        path = recordings / f"{name}-test-v0"
-        if not path.exists():
-            return None
+    for name, path in paths.items():
         episode = load(path, [0])[0]
         steps = min(episode.n_steps, round(seconds / episode.metadata.dt_s))
         time_s = np.arange(steps) * episode.metadata.dt_s
@@ -149,10 +153,10 @@ def plot_traces(recordings: Path, out: Path, seconds: float = 40.0) -> Path | No
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__)
     parser.add_argument("--roads", type=int, default=40)
-    parser.add_argument("--seed", type=int, default=1000)
-    parser.add_argument("--out", type=Path, default=Path("runs/driver_presets"))
+    add_seed_argument(parser, 1000, help="reset seed of the first road's car")
+    add_out_argument(parser, "runs/driver_presets")
     args = parser.parse_args()
     drives = {PEER: drive(LaneKeepingDriver(), args.roads, args.seed)}
     drives.update({name: drive(preset(name), args.roads, args.seed) for name in PRESETS})
@@ -188,11 +192,12 @@ def main() -> None:
         print(f"{a + ' / ' + b:<16} {d[0]:>6.3f} {d[1]:>8.3f} {d[2]:>6.3f}")
 
     peer = drives[PEER].predict_s / drives[PEER].car_steps
-    print(f"\npredict cost per car-step (batches of {args.roads} cars); peer {PEER}: {1e6 * peer:.2f} us")
+    print(f"\n{machine_line()}")
+    print(f"predict cost per car-step (batches of {args.roads} cars); peer {PEER}: {1e6 * peer:.2f} us")
     for name in PRESETS:
         cost = drives[name].predict_s / drives[name].car_steps
         print(f"{name:<12} {1e6 * cost:6.2f} us  x{cost / peer:.2f} of the peer")
-    print(f"\nplots: {plot(drives, args.out)}, {plot_traces(RECORDINGS, args.out) or '(no recordings)'}")
+    print(f"\nplots: {plot(drives, args.out)}, {plot_traces(args.out) or '(no recordings)'}")
 
 
 if __name__ == "__main__":

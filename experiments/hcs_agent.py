@@ -25,22 +25,26 @@ recording ``recordings/<preset>-train-v0`` (no remedy) to show the drift. A bar 
 
 from __future__ import annotations
 
-import argparse
-import os
 import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 from agents.compare.recipes import DEMONSTRATION_PERTURBATION, demonstrations, preset_representation
+from agents.compare.scoring import comparison_roads
 from agents.imitation.hcs import HCSAgent
 from agents.scripted import PRESETS, preset
-from hcs_gym.evaluation import evaluate
 from hcs_gym.recording import DriverInfo, load, record
+from hcs_gym.recording.shipped import shipped_dataset
+from hcs_gym.reporting import (
+    add_out_argument,
+    add_presets_argument,
+    add_roads_arguments,
+    closed_loop,
+    machine_line,
+    script_parser,
+)
 from hcs_gym.similarity import StochasticSimilarity
 
-RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
 N_EPISODES = 3
 """Perturbed 2 km demonstrations recorded per preset (the recipe's pulses, roads 100-102)."""
 
@@ -59,29 +63,17 @@ def model_sigma(agent: HCSAgent, reference: StochasticSimilarity, directory: Pat
     return reference.score(load(path))
 
 
-def closed_loop(policy: object, roads: list[dict]) -> tuple[float, float, dict[str, int]]:
-    """Completion rate, mean speed of completed episodes (m/s), end reasons."""
-    table = evaluate(policy, roads, seeds=(0,), n_jobs=1, progress=False)
-    completed = table["completed"].astype(bool)
-    speed = float(np.mean(table["average_speed_mps"][completed])) if completed.any() else float("nan")
-    return table.completion_rate, speed, table.end_reasons()
-
-
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--presets", nargs="+", default=list(PRESETS), choices=list(PRESETS))
-    parser.add_argument("--roads", type=int, default=20, help="unseen 2 km roads (default 20)")
-    parser.add_argument("--road-seed", type=int, default=5000, help="first unseen road seed (default 5000)")
+    parser = script_parser(__doc__)
+    add_presets_argument(parser, PRESETS)
+    add_roads_arguments(parser)
     parser.add_argument("--train-seeds", type=int, nargs="+", default=[0], help="random_state of training")
     parser.add_argument("--hidden", type=int, default=10)
     parser.add_argument("--drift", action="store_true", help="also train on the unperturbed recordings")
-    parser.add_argument("--out", type=Path, default=Path("runs/experiments/hcs_agent"))
+    add_out_argument(parser, "runs/experiments/hcs_agent")
     args = parser.parse_args()
-    roads = [
-        {"generator": "random_road", "seed": args.road_seed + i, "length_m": 2000.0}
-        for i in range(args.roads)
-    ]
-    load_average = os.getloadavg()[0]
+    roads = comparison_roads(args.roads, args.road_seed, 2000.0)
+    machine = machine_line()
     header = (
         f"{'preset':<7} {'data':<11} {'seed':>4} {'units':>5} {'fit s':>6} {'e_RMS delta mrad':>16} "
         f"{'e_RMS P_f N':>11} {'completed':>9} {'speed m/s':>9} {'driver m/s':>10} {'speed ratio':>11} "
@@ -90,9 +82,9 @@ def main() -> int:
     lines, bars = [header], []
     with tempfile.TemporaryDirectory() as scratch:
         for name in args.presets:
-            test = load(RECORDINGS / f"{name}-test-v0")
+            test = load(shipped_dataset(name, "test"))
             reference = StochasticSimilarity(random_state=0).fit(test)
-            ceiling = reference.score(load(RECORDINGS / f"{name}-train-v0"))
+            ceiling = reference.score(load(shipped_dataset(name, "train")))
             driver_completion, driver_speed, _ = closed_loop(preset(name, seed=3), roads)
             lines.append(
                 f"{name:<7} {'(driver)':<11} {'':>4} {'':>5} {'':>6} {'':>16} {'':>11} "
@@ -105,7 +97,7 @@ def main() -> int:
                 )
             }
             if args.drift:
-                sources["unperturbed"] = RECORDINGS / f"{name}-train-v0"
+                sources["unperturbed"] = shipped_dataset(name, "train")
             for label, source in sources.items():
                 for seed in args.train_seeds if label == "perturbed" else args.train_seeds[:1]:
                     agent = HCSAgent(
@@ -129,8 +121,7 @@ def main() -> int:
     print()
     print(
         f"HCS models: {args.roads} unseen 2 km roads (seeds {args.road_seed}..), perturbed demonstrations "
-        f"{DEMONSTRATION_PERTURBATION}, load average {load_average:.1f} on {os.cpu_count()} cores "
-        "at the start"
+        f"{DEMONSTRATION_PERTURBATION}\nat the start: {machine}"
     )
     print("\n".join(lines))
     _plot(bars, args.out)

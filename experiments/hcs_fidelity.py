@@ -31,22 +31,24 @@ Seeds: training ``--train-seed`` (default 0), study codebook / HMM seed 0, roads
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import os
 import time
 
 import numpy as np
 
-from agents.compare.recipes import (
-    SHIPPED_RECORDINGS,
-    preset_agent,
-    preset_representation,
-    shipped_demonstrations,
-)
+from agents.compare.recipes import preset_agent, preset_representation, shipped_demonstrations
+from agents.compare.scoring import comparison_roads
 from agents.imitation.hcs import HCSAgent, reaction_delay
 from agents.scripted import PRESETS, HumanLikeDriver, preset
-from hcs_gym.evaluation import evaluate
+from hcs_gym.recording.shipped import shipped_dataset
+from hcs_gym.reporting import (
+    add_presets_argument,
+    add_roads_arguments,
+    closed_loop,
+    machine_line,
+    markdown_table,
+    script_parser,
+)
 from hcs_gym.similarity_study import (
     Classification,
     load_driver_runs,
@@ -60,14 +62,6 @@ SPEED_TOLERANCE = 0.1
 OWN_MODEL_TARGET = 0.9
 OTHER_MODEL_TARGET = 0.1
 DRIVER_NOISE_SEED = 3
-
-
-def closed_loop(policy: object, roads: list[dict]) -> tuple[float, float]:
-    """Completion rate and mean speed (m/s) of the completed episodes (NaN if none)."""
-    table = evaluate(policy, roads, seeds=(0,), n_jobs=1, progress=False)
-    completed = table["completed"].astype(bool)
-    speed = float(np.mean(table["average_speed_mps"][completed])) if completed.any() else float("nan")
-    return table.completion_rate, speed
 
 
 def train(name: str, seed: int, history: int | None, hidden: int | None) -> tuple[HCSAgent, float]:
@@ -105,19 +99,15 @@ def classification_rows(classifications: tuple[Classification, ...], scope: str)
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--presets", nargs="+", default=list(PRESETS), choices=list(PRESETS))
-    parser.add_argument("--roads", type=int, default=20, help="unseen 2 km roads (default 20)")
-    parser.add_argument("--road-seed", type=int, default=5000, help="first unseen road seed (default 5000)")
+    parser = script_parser(__doc__)
+    add_presets_argument(parser, PRESETS)
+    add_roads_arguments(parser)
     parser.add_argument("--train-seed", type=int, default=0, help="random_state of training (default 0)")
     parser.add_argument("--history", type=int, default=None, help="experiment: n_s = n_c = N")
     parser.add_argument("--hidden", type=int, default=None, help="experiment: hidden units at most")
     args = parser.parse_args()
-    roads = [
-        {"generator": "random_road", "seed": args.road_seed + i, "length_m": 2000.0}
-        for i in range(args.roads)
-    ]
-    load_average = os.getloadavg()[0]
+    roads = comparison_roads(args.roads, args.road_seed, 2000.0)
+    machine = machine_line()
     models: dict[str, HCSAgent] = {}
     rows: list[list[str]] = []
     notes: list[str] = []
@@ -126,8 +116,8 @@ def main() -> int:
         models[name] = agent
         rep = agent.representation
         delay = reaction_delay(shipped_demonstrations(name))
-        _, driver_speed = closed_loop(preset(name, seed=DRIVER_NOISE_SEED), roads)
-        completion, speed = closed_loop(agent, roads)
+        _, driver_speed, _ = closed_loop(preset(name, seed=DRIVER_NOISE_SEED), roads)
+        completion, speed, _ = closed_loop(agent, roads)
         ratio = speed / driver_speed
         notes.append(
             f"{name}: n_s={rep.n_s} n_c={rep.n_c} n_r={rep.n_r} tau={rep.tau} delay={rep.delay} "
@@ -140,8 +130,8 @@ def main() -> int:
         rows.append(["mean speed / driver's", name, f"{speed:.2f} / {driver_speed:.2f} = {ratio:.3f}",
                      "0.9 .. 1.1", mark(bool(abs(ratio - 1.0) <= SPEED_TOLERANCE))])  # fmt: skip
         print(rows[-2], rows[-1], flush=True)
-    references = load_driver_runs([SHIPPED_RECORDINGS / f"{d}-train-v0" for d in PRESETS])
-    held_out = load_driver_runs([SHIPPED_RECORDINGS / f"{d}-test-v0" for d in PRESETS])
+    references = load_driver_runs([shipped_dataset(d, "train") for d in PRESETS])
+    held_out = load_driver_runs([shipped_dataset(d, "test") for d in PRESETS])
     rollouts = model_rollouts(models, references, held_out, progress=False)
     result = run_study(references, held_out, rollouts)
     oracle = run_study(
@@ -170,18 +160,11 @@ def main() -> int:
     print()
     print(
         f"HCS fidelity: {args.roads} unseen 2 km roads (random roads {args.road_seed}..), training seed "
-        f"{args.train_seed}, study seed 0; load average {load_average:.1f} on {os.cpu_count()} cores "
-        "at the start"
+        f"{args.train_seed}, study seed 0\nat the start: {machine}"
     )
     print("\n".join(notes))
-    print(format_rows(["figure", "driver", "value", "target", "result"], rows))
+    print(markdown_table(rows, ["figure", "driver", "value", "target", "result"]))
     return 0
-
-
-def format_rows(header: list[str], rows: list[list[str]]) -> str:
-    """A Markdown table."""
-    lines = [header, ["---"] * len(header), *rows]
-    return "\n".join("| " + " | ".join(line) + " |" for line in lines)
 
 
 if __name__ == "__main__":

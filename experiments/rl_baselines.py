@@ -22,12 +22,9 @@ training wall time and samples) and each algorithm's policy directory.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import os
-import time
 from dataclasses import asdict
-from pathlib import Path
 
 import numpy as np
 
@@ -35,11 +32,32 @@ from agents.rl import DEFAULTS, EvalPoint, held_out_roads, load_rl_policy, plot_
 from agents.rl.vec_env import HCSVecEnv, make_reference_vec_env
 from agents.scripted import LaneKeepingDriver
 from hcs_gym.evaluation import EvaluationTable, evaluate
+from hcs_gym.reporting import (
+    add_out_argument,
+    add_seed_argument,
+    machine_line,
+    markdown_table,
+    script_parser,
+    timed_blocks,
+)
 
 TARGET_COMPLETION = 0.9
 BUDGET_S = 600.0
 DEFAULT_TIMESTEPS = {"ppo": 1_200_000, "sac": 300_000, "td3": 300_000}
 PEER = "lane-keeper"
+SUMMARY_COLUMNS = (
+    "policy",
+    "samples",
+    "train wall (s)",
+    "total wall (s)",
+    "completed",
+    "avg speed (m/s)",
+    "RMS offset (m)",
+    "max lat. acc. (m/s^2)",
+    "ends",
+    "first >= 90 % (train s / samples)",
+    "load 1-min (before/after)",
+)
 
 
 def adapter_throughput(n_envs: int, action_repeat: int, seconds: float) -> dict[str, float]:
@@ -50,11 +68,13 @@ def adapter_throughput(n_envs: int, action_repeat: int, seconds: float) -> dict[
         env.seed(0)
         env.reset()
         actions = np.tile(np.array([0.0, 0.4], dtype=np.float32), (n_envs, 1))
-        steps, start = 0, time.perf_counter()
-        while time.perf_counter() - start < seconds:
+
+        def step(env: object = env, actions: np.ndarray = actions) -> int:
             env.step(actions)
-            steps += 1
-        rates[name] = steps * n_envs / (time.perf_counter() - start)
+            return 0  # fixed actions: episode ends are not counted
+
+        run = timed_blocks(step, 1, seconds)
+        rates[name] = run.steps_per_s * n_envs
         env.close()
     return rates
 
@@ -67,22 +87,22 @@ def first_at_target(curve: list[EvalPoint]) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__)
     parser.add_argument("--algos", nargs="+", default=["ppo", "sac"], choices=sorted(DEFAULTS))
     for algo, steps in DEFAULT_TIMESTEPS.items():
         parser.add_argument(f"--timesteps-{algo}", type=int, default=steps, help=f"{algo} budget (samples)")
-    parser.add_argument("--seed", type=int, default=0)
+    add_seed_argument(parser, help="training seed")
     parser.add_argument("--roads", type=int, default=20, help="held-out 2 km roads checked during training")
     parser.add_argument(
         "--test-roads", type=int, default=50, help="held-out 2 km roads of the final evaluation"
     )
     parser.add_argument("--checks", type=int, default=20, help="held-out checks per run")
-    parser.add_argument("--out", type=Path, default=Path("runs/experiments/rl_baselines"))
+    add_out_argument(parser, "runs/experiments/rl_baselines")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     roads, test_roads = held_out_roads(args.roads), held_out_roads(args.test_roads)
     print(
-        f"{os.cpu_count()} cores; held-out 2 km roads random_road(900000 + i): {args.roads} checked during "
+        f"{machine_line()}\nheld-out 2 km roads random_road(900000 + i): {args.roads} checked during "
         f"training, {args.test_roads} in the final evaluation"
     )
     peer = evaluate(LaneKeepingDriver(), test_roads, n_jobs=1, progress=False)
@@ -101,16 +121,12 @@ def main() -> None:
         curves[algo.upper()] = result.curve
         rows.append((algo.upper(), result, table, (load_before, load_after)))
 
-    header = (
-        "| policy | samples | train wall (s) | total wall (s) | completed | avg speed (m/s) | RMS offset (m) "
-        "| max lat. acc. (m/s^2) | ends | first >= 90 % (train s / samples) | load 1-min (before/after) |"
-    )
-    lines = [header, "|" + "---|" * (header.count("|") - 1)]
+    lines = []
     for name, result, table, (before, after) in rows:
-        lines.append(_row(name, table, result.samples, result.train_wall_s, result.wall_s,
-                          first_at_target(result.curve), f"{before:.1f} / {after:.1f}"))  # fmt: skip
+        first, load = first_at_target(result.curve), f"{before:.1f} / {after:.1f}"
+        lines.append(_row(name, table, result.samples, result.train_wall_s, result.wall_s, first, load))
     lines.append(_row(PEER, peer, None, None, None, "-", "-"))
-    summary_md = "\n".join(lines)
+    summary_md = markdown_table(lines, SUMMARY_COLUMNS)
     print("\n" + summary_md)
     for name, result, table, _ in rows:
         ok = table.completion_rate >= TARGET_COMPLETION and result.wall_s <= BUDGET_S
@@ -147,16 +163,14 @@ def _row(
     wall_s: float | None,
     first: str,
     load: str,
-) -> str:
-    """One summary row; None (the scripted peer, which is not trained) prints as "-"."""
+) -> list[str]:
+    """One summary row's cells; None (the scripted peer, which is not trained) prints as "-"."""
     ends = ", ".join(f"{k} {v}" for k, v in sorted(table.end_reasons().items()))
     speed = table.statistic("average_speed_mps", "mean")
     offset, lat = table.statistic("rms_offset_m", "mean"), table.statistic("max_abs_lat_accel_mps2", "max")
-    return (
-        f"| {name} | {_text(samples, 'd')} | {_text(train_s, '.0f')} | {_text(wall_s, '.0f')} "
-        f"| {table.completion_rate:.0%} | {speed:.1f} "
-        f"| {offset:.2f} | {lat:.1f} | {ends} | {first} | {load} |"
-    )
+    rate = f"{table.completion_rate:.0%}"
+    times = [_text(samples, "d"), _text(train_s, ".0f"), _text(wall_s, ".0f")]
+    return [name, *times, rate, f"{speed:.1f}", f"{offset:.2f}", f"{lat:.1f}", ends, first, load]
 
 
 def _text(value: float | None, spec: str) -> str:

@@ -18,7 +18,6 @@ humans) and saves it as ``table3_synthetic.png`` - a demonstration of the pipeli
 
 from __future__ import annotations
 
-import argparse
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -30,6 +29,7 @@ import matplotlib.colors
 import matplotlib.pyplot as plt
 import numpy as np
 
+from hcs_gym.reporting import add_out_argument, add_seed_argument, machine_line, script_parser
 from hcs_gym.similarity import DiscreteHMM, StochasticSimilarity, single_state_sigma
 from hcs_gym.similarity.measure import HMMSettings, similarity_of_groups, symbol_group
 from hcs_gym.similarity.synthetic import AGGRESSIVE, CALM, synthetic_trajectory
@@ -130,14 +130,15 @@ def synthetic_table(out: Path, seed: int) -> None:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("runs/figures"), help="directory for the PNGs")
+    parser = script_parser(__doc__)
+    add_out_argument(parser, "runs/figures", help="directory for the PNGs")
     parser.add_argument("--grid", type=int, default=49, help="p values per axis in (0, 1) for (a)")
     parser.add_argument("--alphas", type=int, default=39, help="alpha values per axis in (-1, 1) for (b)")
     parser.add_argument("--length", type=int, default=10_000, help="symbols per sequence")
-    parser.add_argument("--seed", type=int, default=0)
+    add_seed_argument(parser)
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
+    print(machine_line())
 
     start = time.perf_counter()
     worst = figure_a(args.grid, args.length, args.out, args.seed)

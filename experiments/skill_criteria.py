@@ -17,14 +17,13 @@ Usage: ``python experiments/skill_criteria.py [--jobs 2] [--out runs/skill_crite
 
 from __future__ import annotations
 
-import argparse
 import time
-from pathlib import Path
 
 import numpy as np
 
 from agents.scripted import PRESETS, preset
 from hcs_gym.evaluation import EvaluationTable, evaluate, stability_profile
+from hcs_gym.reporting import add_out_argument, machine_line, markdown_table, script_parser
 from hcs_gym.road import random_road
 
 TEST_ROADS = (200, 201, 202)
@@ -56,9 +55,9 @@ def driver_table(name: str, roads: list, jobs: int) -> EvaluationTable:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__)
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--out", type=Path, default=Path("runs/skill_criteria"))
+    add_out_argument(parser, "runs/skill_criteria")
     args = parser.parse_args()
     roads = [random_road(seed) for seed in TEST_ROADS]
     start = time.perf_counter()
@@ -70,19 +69,15 @@ def main() -> None:
         f"Skill criteria: {len(PRESETS)} presets x {len(TEST_ROADS)} roads x {len(NOISE_SEEDS)} noise seeds "
         f"(means over the {len(TEST_ROADS) * len(NOISE_SEEDS)} runs of each driver)\n"
     )
-    print("| driver | " + " | ".join(label for label, _ in SHOWN) + " |")
-    print("|---|" + "---:|" * len(SHOWN))
+    rows = []
     for name, table in tables.items():
         table.to_csv(args.out / f"{name}_criteria.csv")
-        cells = [f"{table.statistic(column, 'mean'):.4g}" for _, column in SHOWN]
-        print(f"| {name} | " + " | ".join(cells) + " |")
+        rows.append([name, *(f"{table.statistic(column, 'mean'):.4g}" for _, column in SHOWN)])
+    align = "l" + "r" * len(SHOWN)
+    print(markdown_table(rows, ["driver", *(label for label, _ in SHOWN)], align))
     print("\nLong-term consistency: cv_seeds (std / mean over the 5 noise seeds, averaged over roads)\n")
-    print("| driver | " + " | ".join(CONSISTENCY) + " |")
-    print("|---|" + "---:|" * len(CONSISTENCY))
-    for name, table in tables.items():
-        print(
-            f"| {name} | " + " | ".join(f"{table.statistic(c, 'cv_seeds'):.3g}" for c in CONSISTENCY) + " |"
-        )
+    rows = [[name, *(f"{t.statistic(c, 'cv_seeds'):.3g}" for c in CONSISTENCY)] for name, t in tables.items()]
+    print(markdown_table(rows, ["driver", *CONSISTENCY], "l" + "r" * len(CONSISTENCY)))
 
     start = time.perf_counter()
     for name in PRESETS:
@@ -101,7 +96,7 @@ def main() -> None:
     stability_s = time.perf_counter() - start
     print(
         f"\ncriteria runs {criteria_s:.1f} s, stability profiles {stability_s:.1f} s (n_jobs={args.jobs}); "
-        f"files in {args.out}/"
+        f"files in {args.out}/\n{machine_line()}"
     )
 
 

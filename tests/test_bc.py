@@ -26,9 +26,10 @@ from agents.imitation.hcs import HCSAgent, load_episodes, steer_deadband, traini
 from agents.imitation.policy import COMMAND_HIGH, COMMAND_LOW
 from agents.scripted import PRESETS, preset
 from hcs_gym.recording import DriverInfo, Perturbation, record
+from hcs_gym.recording.shipped import shipped_recordings_dir
 from hcs_gym.representation import InputRepresentation
 
-RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+RECORDINGS = shipped_recordings_dir()
 STAN_TRAIN, STAN_TEST = RECORDINGS / "stan-train-v0", RECORDINGS / "stan-test-v0"
 REPRESENTATION = InputRepresentation(2, 2, tau=1, delay=8)  # stan's (agents.compare.recipes)
 

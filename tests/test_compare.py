@@ -24,6 +24,7 @@ from agents.rl.normalization import NormalizationState
 from agents.rl.policy import POLICY_FILE
 from agents.scripted import PRESETS
 from hcs_gym.evaluation import Table
+from hcs_gym.recording.shipped import shipped_recordings_dir
 from hcs_gym.similarity_study import load_driver_runs
 
 PRESETS_RUN, SEEDS = ("stan", "oliver"), (0, 1)
@@ -245,7 +246,7 @@ def test_budgets_refuse_budgets_of_zero() -> None:
 def test_sigma_is_scored_where_the_similarity_study_drives_models(tmp_path: Path) -> None:
     """Every policy - an imitation model or RL - drives the roads, start speed and env of the held-out
     recordings (the study's model drives), with the budget's scoring options on top."""
-    recordings = Path(__file__).resolve().parents[1] / "recordings"
+    recordings = shipped_recordings_dir()
     references = load_driver_runs([recordings / f"{h}-train-v0" for h in ("stan", "tim")])
     held_out = load_driver_runs([recordings / f"{h}-test-v0" for h in ("stan", "tim")])
     for driver, kind in (("tim", "hcs"), ("", "ppo")):

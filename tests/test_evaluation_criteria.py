@@ -18,9 +18,10 @@ from hcs_gym.evaluation import (
     evaluate,
     skill_criteria,
 )
+from hcs_gym.recording.shipped import shipped_recordings_dir
 from hcs_gym.road import Road
 
-RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+RECORDINGS = shipped_recordings_dir()
 
 
 def hand_made(**overrides: object) -> Trajectory:

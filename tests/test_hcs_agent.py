@@ -21,6 +21,7 @@ from agents.imitation.hcs import HCSAgent, HCSModelFileError, steer_deadband
 from agents.scripted import PRESETS, preset
 from hcs_gym.recording import DriverInfo, Perturbation, load, record
 from hcs_gym.recording.recorder import random_road_options
+from hcs_gym.recording.shipped import shipped_recordings_dir
 from hcs_gym.representation import InputRepresentation
 from hcs_gym.vector_env import HCSDrivingVectorEnv
 
@@ -258,7 +259,7 @@ def test_bad_arguments(stan_model):
 
 
 def test_steer_deadband_is_read_off_the_shipped_recordings():
-    recordings = Path(__file__).resolve().parents[1] / "recordings"
+    recordings = shipped_recordings_dir()
     for name, params in PRESETS.items():
         read = steer_deadband([recordings / f"{name}-train-v0", recordings / f"{name}-perturbed-v0"])
         if params.steer_deadband_rad == 0.0:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -15,9 +14,10 @@ import hcs_gym
 from agents.scripted import PRESETS, DriverParams, HumanLikeDriver, LaneKeepingDriver, preset
 from hcs_gym.recording import Episode, EpisodeRun, Perturbation, load
 from hcs_gym.recording.recorder import random_road_options
+from hcs_gym.recording.shipped import shipped_recordings_dir
 from hcs_gym.vector_env import HCSDrivingVectorEnv
 
-RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+RECORDINGS = shipped_recordings_dir()
 UNSEEN_SEEDS = 7000  # reset seeds 7000..7004: roads neither the benchmark nor the recordings use
 
 

@@ -14,6 +14,7 @@ from agents.cli import main
 from agents.scripted import preset
 from hcs_gym.evaluation.table import Table
 from hcs_gym.recording import DriverInfo, load, record
+from hcs_gym.recording.shipped import shipped_recordings_dir
 from hcs_gym.similarity_study import (
     AGGREGATE_FEATURES,
     Classification,
@@ -35,7 +36,7 @@ from hcs_gym.similarity_study import (
 )
 from hcs_gym.similarity_study.aggregate import lateral_acceleration
 
-RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+RECORDINGS = shipped_recordings_dir()
 DRIVERS = ("stan", "oliver", "nora", "tom", "tim")
 
 

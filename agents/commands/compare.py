@@ -91,7 +91,6 @@ def command_line(args: argparse.Namespace) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from agents.compare import compare
-    from agents.compare.run import RECORDINGS_DIR
     from agents.scripted import PRESETS
 
     rl_models = {algo: getattr(args, algo) for algo in ("ppo", "sac", "td3") if getattr(args, algo)}
@@ -109,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
             hcs_models=args.hcs_models,
             bc_models=args.bc_models,
             rl_models=rl_models,
-            recordings_dir=args.recordings_dir or RECORDINGS_DIR,
+            recordings_dir=args.recordings_dir,
             retrain=args.retrain,
             progress=not args.quiet,
             command=command_line(args),

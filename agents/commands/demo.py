@@ -82,7 +82,8 @@ def train_models(
 ) -> tuple[dict[str, Any], list[Path]]:
     """driver -> its fitted HCS model (the recipe), each saved as ``out/models/<driver>.npz``; prints
     the fit time, network size and held-out open-loop e_RMS."""
-    from agents.compare.recipes import SHIPPED_RECORDINGS, preset_agent, shipped_demonstrations
+    from agents.compare.recipes import preset_agent, shipped_demonstrations
+    from hcs_gym.recording.shipped import shipped_dataset
 
     models, paths = {}, []
     (out / "models").mkdir(parents=True, exist_ok=True)
@@ -96,7 +97,7 @@ def train_models(
         start = time.perf_counter()
         agent.fit(shipped_demonstrations(driver))
         fit_s = time.perf_counter() - start
-        rms = agent.open_loop_rms(SHIPPED_RECORDINGS / f"{driver}-test-v0")
+        rms = agent.open_loop_rms(shipped_dataset(driver, "test"))
         print(
             f"{driver}'s HCS model: {agent.describe()}; fit {fit_s:.1f} s; held-out open-loop e_RMS "
             f"{rms[0] * 1e3:.2f} mrad, {rms[1]:.0f} N"
@@ -190,8 +191,8 @@ def check_arguments(args: argparse.Namespace) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agents.compare.recipes import SHIPPED_RECORDINGS
     from agents.scripted import PRESETS
+    from hcs_gym.recording.shipped import shipped_dataset
     from hcs_gym.similarity_study import format_study, load_driver_runs, model_rollouts, run_study, save_study
 
     start = time.perf_counter()
@@ -202,8 +203,8 @@ def run(args: argparse.Namespace) -> int:
         return 2
     out: Path = args.out
     progress = not args.quiet
-    references = load_driver_runs([SHIPPED_RECORDINGS / f"{d}-train-v0" for d in PRESETS])
-    held_out = load_driver_runs([SHIPPED_RECORDINGS / f"{d}-test-v0" for d in PRESETS])
+    references = load_driver_runs([shipped_dataset(d, "train") for d in PRESETS])
+    held_out = load_driver_runs([shipped_dataset(d, "test") for d in PRESETS])
     print(f"== 1. HCS models of {', '.join(drivers)} (shipped demonstrations)")
     models, paths = train_models(drivers, args.hidden, args.train_seed, out, progress)
     print("\n== 2. model rollouts on the unseen test roads 200-202")

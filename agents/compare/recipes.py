@@ -30,6 +30,7 @@ from typing import Any
 from agents.imitation.hcs import HCSAgent
 from agents.scripted import PRESETS, preset
 from hcs_gym.recording import DatasetError, DriverInfo, Perturbation, load, record
+from hcs_gym.recording.shipped import shipped_dataset
 from hcs_gym.representation import InputRepresentation
 
 DEMONSTRATION_PERTURBATION = Perturbation(
@@ -40,8 +41,6 @@ DEMONSTRATION_ROAD_SEED = 100
 """First random road of the demonstrations (the shipped training sets' roads)."""
 DEMONSTRATION_NOISE_SEED = 1
 """Motor-noise seed of the preset that records them."""
-SHIPPED_RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
-"""The shipped datasets (``recordings/make_recordings.py``)."""
 HIDDEN_UNITS = 10
 """Hidden units of a preset's HCS model (at most; README, "Representation per driver")."""
 
@@ -71,7 +70,7 @@ def preset_agent(
 
 def shipped_demonstrations(name: str) -> list[Path]:
     """The shipped datasets preset ``name``'s models train on (module docstring)."""
-    return [SHIPPED_RECORDINGS / f"{check_preset(name)}-{split}-v0" for split in ("train", "perturbed")]
+    return [shipped_dataset(check_preset(name), split) for split in ("train", "perturbed")]
 
 
 def demonstrations(

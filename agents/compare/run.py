@@ -38,9 +38,8 @@ from agents.compare.scoring import (
 from agents.rl.settings import check_algorithm, check_positive_int
 from agents.scripted import PRESETS
 from hcs_gym.evaluation import EvaluationTable, StabilityProfile, Table
+from hcs_gym.recording.shipped import shipped_recordings_dir
 
-RECORDINGS_DIR = Path(__file__).resolve().parents[2] / "recordings"
-"""The shipped recordings: ``<preset>-train-v0`` (the human references) and ``<preset>-test-v0``."""
 DEFAULT_ROAD_SEED = 5000
 """First unseen road (the HCS benchmark's block: no demonstration, reference or RL check uses it)."""
 
@@ -98,7 +97,7 @@ def compare(
     hcs_models: Sequence[ModelSource] = (),
     bc_models: Sequence[ModelSource] = (),
     rl_models: Mapping[str, Sequence[ModelSource]] | None = None,
-    recordings_dir: str | os.PathLike[str] = RECORDINGS_DIR,
+    recordings_dir: str | os.PathLike[str] | None = None,
     retrain: bool = False,
     progress: bool = True,
     command: str = "agents.compare.compare(...)",
@@ -111,7 +110,8 @@ def compare(
     humans : the human references - every preset by default, whatever ``presets`` are, so that the
         codebook (fitted on all their recordings) and every sigma do not depend on which rows are
         compared; each needs ``<preset>-train-v0`` (its references) and ``<preset>-test-v0`` (its
-        held-out runs: the ceiling) under ``recordings_dir``; must include ``presets``.
+        held-out runs: the ceiling) under ``recordings_dir`` (default: the shipped recordings,
+        :func:`hcs_gym.recording.shipped.shipped_recordings_dir`); must include ``presets``.
     budget : "tiny", "full" or a :class:`~agents.compare.budget.Budget`.
     n_roads, road_seed, road_length_m : the unseen roads of the skill criteria and completion
         (default the budget's count and length); sigma is scored on the roads of the held-out
@@ -150,7 +150,7 @@ def compare(
 
     from hcs_gym.similarity_study import load_driver_runs
 
-    recordings = Path(recordings_dir)
+    recordings = shipped_recordings_dir() if recordings_dir is None else Path(recordings_dir)
     references = load_driver_runs([recordings / f"{h}-train-v0" for h in humans])
     held_out = load_driver_runs([recordings / f"{h}-test-v0" for h in humans])
     for name, groups in (("references", references), ("held-out runs", held_out)):
