@@ -136,20 +136,23 @@ def test_one_writer_at_a_time(tmp_path):
         _writer(tmp_path / "toy", "append")
 
 
-def test_leftovers_of_a_killed_writer_are_invisible_and_cleaned_on_append(tmp_path):
+def test_leftovers_of_a_killed_writer_are_invisible_and_set_aside_on_append(tmp_path):
     rng = np.random.default_rng(3)
     path = tmp_path / "toy"
     _write(path, [_episode(rng, 5)])
     data = path / "data"
     # what a kill leaves: a half-written temp file and an episode file renamed but never committed
     (data / "episodes" / ".episode_00001.hdf5.tmp-99999").write_bytes(b"\x89HDF\r\n half")
-    (data / "episodes" / "episode_00001.hdf5").write_bytes(
-        (data / "episodes" / "episode_00000.hdf5").read_bytes()
-    )
+    uncommitted = (data / "episodes" / "episode_00000.hdf5").read_bytes()
+    (data / "episodes" / "episode_00001.hdf5").write_bytes(uncommitted)
     assert read_manifest(path).n_episodes == 1
     assert minari.MinariDataset(data).total_episodes == 1
     episode = _episode(rng, 6)
-    _write(path, [episode], mode="append")
+    with pytest.warns(UserWarning, match=r"episode_00001.hdf5: not listed.*moved to .*unlisted"):
+        _write(path, [episode], mode="append")
+    # the temporary file is deleted; the complete but uncommitted episode is kept, out of the way
+    assert [p.name for p in (data / "unlisted").iterdir()] == ["episode_00001.hdf5"]
+    assert (data / "unlisted" / "episode_00001.hdf5").read_bytes() == uncommitted
     manifest = read_manifest(path)
     _assert_same(read_episode(manifest, 1)[0], episode)
     assert sorted(p.name for p in (data / "episodes").iterdir()) == [

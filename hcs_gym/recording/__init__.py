@@ -2,7 +2,9 @@
 
 * :mod:`~hcs_gym.recording.schema` — the versioned per-episode metadata (:class:`EpisodeMetadata`).
 * :mod:`~hcs_gym.recording.storage` — crash-safe Minari HDF5 datasets (:class:`DatasetWriter`).
-* :mod:`~hcs_gym.recording.loader` — :func:`load`: episodes with named arrays (:class:`Episode`).
+* :mod:`~hcs_gym.recording.manifest` — a dataset's manifest and episode files, checked as read.
+* :mod:`~hcs_gym.recording.loader` — :func:`load`: episodes with named arrays (:class:`Episode`);
+  :func:`check_dataset`: every episode's state (:class:`EpisodeStatus`).
 * :mod:`~hcs_gym.recording.recorder` — :func:`record` any SB3-style policy; :class:`EpisodeRun`.
 * :mod:`~hcs_gym.recording.perturbation` — seeded command perturbations (:class:`Perturbation`).
 * :mod:`~hcs_gym.recording.replayer` — open-loop :func:`replay` with the largest differences.
@@ -21,16 +23,19 @@ import importlib
 from typing import Any
 
 _EXPORTS = {
-    "FORMAT_VERSION": "storage",
+    "FORMAT_VERSION": "manifest",
     "SCHEMA_VERSION": "schema",
-    "DatasetError": "storage",
+    "DatasetError": "manifest",
     "DatasetWriter": "storage",
     "DriverInfo": "recorder",
     "Episode": "loader",
     "EpisodeMetadata": "schema",
     "EpisodeRun": "recorder",
+    "EpisodeStatus": "loader",
     "Perturbation": "perturbation",
     "ReplayReport": "replayer",
+    "check_dataset": "loader",
+    "check_env_spec": "schema",
     "load": "loader",
     "record": "recorder",
     "replay": "replayer",

@@ -1,23 +1,32 @@
-"""``load(path)``: a recorded dataset's episodes as named arrays."""
+"""``load(path)``: a recorded dataset's episodes as named arrays; ``check_dataset``: each one's state.
+
+Everything is checked before it is returned: the files against the manifest
+(:mod:`hcs_gym.recording.manifest`), each episode's metadata (:mod:`hcs_gym.recording.schema`:
+its env and env arguments, its length against the env's time limit, before any array is read),
+the arrays' shapes and agreement, and that no array holds a NaN or inf.
+"""
 
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from hcs_gym.env import COMMAND_SLICE, STATE_SLICE
-from hcs_gym.recording.schema import EpisodeMetadata
-from hcs_gym.recording.storage import (
+from hcs_gym.recording.manifest import (
     EPISODE_METADATA_ATTR,
     DatasetError,
+    EpisodeArrays,
     Manifest,
     read_episode,
     read_manifest,
 )
+from hcs_gym.recording.schema import EpisodeMetadata, check_env_spec, episode_step_limit
 
 INTENDED_ACTION_INFO = "intended_action"
 """Info key of the driver's own command when perturbations were injected (row 0, the reset, is NaN)."""
@@ -30,7 +39,8 @@ class Episode:
 
     ``states`` (T, 3) x_0..x_{T-1} = (v_xi m/s, v_eta m/s, theta_dot rad/s); ``commands`` (T, 2)
     u_0..u_{T-1} = (delta rad, P_f N), u_k applied at x_k; ``observations`` (T + 1, 35) o_0..o_T;
-    ``poses`` (T + 1, 3) world (x_m, y_m, psi_rad); ``intended_commands`` (T, 2) the driver's own
+    ``poses`` (T + 1, 3) world (x_m, y_m, psi_rad), ``None`` for an imported log that has none
+    (a channel a dataset lacks is absent, never NaN-filled); ``intended_commands`` (T, 2) the driver's own
     commands when perturbations were injected into the applied ones, else ``None``; ``rewards``
     (T,); ``infos`` every per-step info key, (T + 1, ...) with the reset's info first.
     """
@@ -38,7 +48,7 @@ class Episode:
     states: np.ndarray
     commands: np.ndarray
     observations: np.ndarray
-    poses: np.ndarray
+    poses: np.ndarray | None
     intended_commands: np.ndarray | None
     rewards: np.ndarray
     infos: Mapping[str, np.ndarray]
@@ -57,31 +67,92 @@ class Episode:
         return np.column_stack([self.states, self.commands])
 
 
+@dataclass(frozen=True)
+class EpisodeStatus:
+    """One episode's state in :func:`check_dataset`: intact, or damaged and why."""
+
+    index: int
+    file: Path
+    n_steps: int
+    """T as the manifest says."""
+    problem: str | None = None
+    """What is wrong (the DatasetError's message, naming the file), ``None`` when intact."""
+
+    @property
+    def intact(self) -> bool:
+        """Whether the episode loads."""
+        return self.problem is None
+
+
 def _read_only(array: np.ndarray) -> np.ndarray:
     array.flags.writeable = False
     return array
 
 
-def _episode(manifest: Manifest, index: int) -> Episode:
-    arrays, attrs = read_episode(manifest, index)
+def _metadata(attrs: Mapping[str, Any], manifest: Manifest, index: int) -> EpisodeMetadata:
+    """Episode ``index``'s metadata, checked (env, env arguments, length) before its arrays are read."""
     source = manifest.episode_files[index]
-    if EPISODE_METADATA_ATTR not in attrs:
+    text = attrs.get(EPISODE_METADATA_ATTR)
+    if text is None:
         raise DatasetError(f"{source}: episode {index} has no {EPISODE_METADATA_ATTR!r} attribute")
+    if isinstance(text, bytes):
+        text = text.decode("utf-8", errors="replace")
+    if not isinstance(text, str):
+        raise DatasetError(f"{source}: attribute {EPISODE_METADATA_ATTR!r} is not a JSON string")
     try:
-        metadata = EpisodeMetadata.from_json(str(attrs[EPISODE_METADATA_ATTR]), str(source))
+        metadata = EpisodeMetadata.from_json(text, str(source))
+        if not metadata.imported:
+            check_env_spec(metadata, str(source))
+        limit = episode_step_limit(metadata, str(source))
     except ValueError as error:
         raise DatasetError(str(error)) from None
+    n_steps = manifest.episode_steps[index]
+    if metadata.n_steps != n_steps:
+        raise DatasetError(f"{source}: metadata says {metadata.n_steps} steps, the manifest {n_steps}")
+    if n_steps > limit:
+        raise DatasetError(
+            f"{source}: {n_steps} steps, more than the env's time limit allows ({limit} steps)"
+        )
+    return metadata
+
+
+def _check_finite(arrays: EpisodeArrays, source: Path) -> None:
+    """DatasetError naming the array (as :class:`Episode` names it) and the first step with a NaN or
+    inf; the intended command's reset row, NaN by design, is not a step."""
+    infos = dict(arrays.infos)
+    intended = infos.pop(INTENDED_ACTION_INFO, None)
+    named = {
+        "observations": arrays.observations,
+        "commands": arrays.actions,
+        "rewards": arrays.rewards,
+        "poses": infos.pop(POSE_INFO, None),
+        "intended_commands": None if intended is None else intended[1:],
+    }
+    named.update({f"infos[{key!r}]": values for key, values in infos.items()})
+    for name, values in named.items():
+        if values is None or values.dtype.kind != "f":
+            continue
+        bad = ~np.isfinite(values.reshape(len(values), -1)).all(axis=1)
+        if bad.any():
+            step = int(np.argmax(bad))
+            raise DatasetError(f"{source}: {name} holds a NaN or inf at step {step} ({values[step]})")
+
+
+def _episode(manifest: Manifest, index: int) -> Episode:
+    source = manifest.episode_files[index]
+    checked: list[EpisodeMetadata] = []
+    arrays, _ = read_episode(manifest, index, lambda attrs: checked.append(_metadata(attrs, manifest, index)))
+    (metadata,) = checked
     n_steps = arrays.n_steps
     observations = arrays.observations
     if observations.ndim != 2 or observations.shape[1] <= COMMAND_SLICE.stop:
         raise DatasetError(f"{source}: observations of shape {observations.shape} are not HCSDriving's")
     if arrays.actions.shape != (n_steps, 2):
         raise DatasetError(f"{source}: commands have shape {arrays.actions.shape}, expected ({n_steps}, 2)")
+    _check_finite(arrays, source)
     if not np.array_equal(observations[1:, COMMAND_SLICE], arrays.actions):
         raise DatasetError(f"{source}: commands disagree with the command slots of the next observations")
-    if metadata.n_steps != n_steps:
-        raise DatasetError(f"{source}: metadata says {metadata.n_steps} steps, arrays hold {n_steps}")
-    if POSE_INFO not in arrays.infos:
+    if POSE_INFO not in arrays.infos and not metadata.imported:
         raise DatasetError(f"{source}: infos lack {POSE_INFO!r}")
     infos = {key: _read_only(values) for key, values in arrays.infos.items()}
     intended = infos.pop(INTENDED_ACTION_INFO, None)
@@ -89,7 +160,7 @@ def _episode(manifest: Manifest, index: int) -> Episode:
         states=_read_only(observations[:-1, STATE_SLICE]),
         commands=_read_only(arrays.actions),
         observations=_read_only(observations),
-        poses=infos[POSE_INFO],
+        poses=infos.get(POSE_INFO),
         intended_commands=None if intended is None else intended[1:],
         rewards=_read_only(arrays.rewards),
         infos=infos,
@@ -99,12 +170,46 @@ def _episode(manifest: Manifest, index: int) -> Episode:
     )
 
 
-def load(path: str | os.PathLike[str], episodes: Iterable[int] | None = None) -> list[Episode]:
+def load(
+    path: str | os.PathLike[str], episodes: Iterable[int] | None = None, *, skip_damaged: bool = False
+) -> list[Episode]:
     """The episodes (all, or the given indices) of the dataset at ``path``.
 
     ``path`` is a dataset directory as written by the recorder (or its ``data`` subdirectory).
     Every file is checked; ``DatasetError`` (a ``ValueError``) names the file and what is wrong.
+    ``skip_damaged``: leave out damaged episodes with a warning naming each (file and why) instead;
+    a dataset none of whose requested episodes is intact still raises.
     """
     manifest = read_manifest(path)
-    indices = range(manifest.n_episodes) if episodes is None else list(episodes)
-    return [_episode(manifest, int(index)) for index in indices]
+    indices = range(manifest.n_episodes) if episodes is None else [int(index) for index in episodes]
+    if not skip_damaged:
+        return [_episode(manifest, index) for index in indices]
+    loaded, problems = [], []
+    for index in indices:
+        try:
+            loaded.append(_episode(manifest, index))
+        except DatasetError as error:
+            problems.append(str(error))
+    if problems:
+        if not loaded:
+            raise DatasetError(f"{path}: no intact episode to load:\n" + "\n".join(problems))
+        warnings.warn(
+            f"{path}: skipped {len(problems)} damaged episode(s):\n" + "\n".join(problems), stacklevel=2
+        )
+    return loaded
+
+
+def check_dataset(path: str | os.PathLike[str]) -> list[EpisodeStatus]:
+    """Every episode of the dataset at ``path``, intact or damaged and why (a missing file, a checksum
+    mismatch, unreadable HDF5, wrong shapes, a NaN, bad metadata...). A manifest that cannot be read
+    raises ``DatasetError``: then no episode can be listed."""
+    manifest = read_manifest(path)
+    statuses = []
+    for index, (file, n_steps) in enumerate(zip(manifest.episode_files, manifest.episode_steps, strict=True)):
+        try:
+            _episode(manifest, index)
+        except DatasetError as error:
+            statuses.append(EpisodeStatus(index, file, n_steps, str(error)))
+        else:
+            statuses.append(EpisodeStatus(index, file, n_steps))
+    return statuses

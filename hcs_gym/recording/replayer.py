@@ -3,7 +3,8 @@
 The simulation is deterministic and the stored commands are exactly the float32 commands the env
 applied, so the replayed states, observations and poses equal the recorded ones bit for bit — for a
 person's drive as for a scripted one. Any difference means the recording, the road spec or the
-simulator changed; :func:`replay_episode` reports the largest one of each kind.
+simulator changed; :func:`replay_episode` reports the largest one of each kind. Only the env
+hcs-gym registers, with arguments it takes, is ever made (:func:`~hcs_gym.recording.schema.check_env_spec`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 import hcs_gym  # noqa: F401  (registers HCSDriving-v0)
 from hcs_gym.env import STATE_SLICE
 from hcs_gym.recording.loader import Episode, load
+from hcs_gym.recording.schema import check_env_spec
 
 
 @dataclass(frozen=True)
@@ -49,8 +51,11 @@ def _max_abs_diff(replayed: np.ndarray, recorded: np.ndarray) -> float:
 
 
 def replay_episode(episode: Episode, render: bool = False) -> ReplayReport:
-    """Rebuild the env and road of ``episode``, apply its commands, compare (``render``: in a window)."""
+    """Rebuild the env and road of ``episode``, apply its commands, compare (``render``: in a window).
+
+    ValueError naming the episode's file if its env is not hcs-gym's or it was imported from a log."""
     meta = episode.metadata
+    check_env_spec(meta, str(episode.source))
     env = gym.make(meta.env_id, render_mode="human" if render else None, **meta.env_kwargs)
     try:
         observation, info = env.reset(

@@ -19,6 +19,12 @@ episode's file, step count and SHA-256, so a truncated or altered file is detect
 Arrays are gzip-compressed (level 4, byte shuffle; one chunk per array): the standard HDF5 filter
 every reader has (about 170 bytes per step of HCSDriving-v0 with all its infos).
 
+Nothing a file claims is trusted before it is checked (:mod:`hcs_gym.recording.manifest` reads
+them: files only inside the dataset, bounded step counts, every array's shape checked before it is
+read). A writer appending to a dataset deletes only its own temporary files (``.<name>.tmp-<pid>``);
+anything else in ``data/episodes/`` that the manifest does not list (an episode file renamed but
+never committed, a file a user put there) is moved to ``data/unlisted/``, with a warning.
+
 One writer at a time per dataset (an ``fcntl`` lock on ``data/.lock``, released when the process
 ends, however it ends; the file is removed when a writer closes). POSIX only, like the rest of the
 project's tooling.
@@ -33,8 +39,8 @@ import json
 import os
 import re
 import shutil
+import warnings
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -42,76 +48,45 @@ import gymnasium as gym
 import h5py
 import numpy as np
 
-FORMAT_VERSION = 1
-"""Version of the hcs-gym layout above (the manifest in ``metadata.json["hcs_gym"]``)."""
-MANIFEST_KEY = "hcs_gym"
-EPISODE_METADATA_ATTR = "hcs_gym_metadata"
-DATA_DIR = "data"
-METADATA_FILE = "metadata.json"
-INDEX_FILE = "main_data.hdf5"
-EPISODE_DIR = "episodes"
+from hcs_gym.recording.manifest import (
+    DATA_DIR,
+    EPISODE_DIR,
+    EPISODE_METADATA_ATTR,
+    FORMAT_VERSION,
+    INDEX_FILE,
+    MANIFEST_KEY,
+    METADATA_FILE,
+    DatasetError,
+    EpisodeArrays,
+    Manifest,
+    data_dir_of,
+    read_episode,
+    read_manifest,
+)
+
+__all__ = [
+    "EPISODE_METADATA_ATTR",
+    "FORMAT_VERSION",
+    "DatasetError",
+    "DatasetWriter",
+    "EpisodeArrays",
+    "Manifest",
+    "WriteMode",
+    "data_dir_of",
+    "dataset_id_for",
+    "read_episode",
+    "read_manifest",
+]
+
 LOCK_FILE = ".lock"
+UNLISTED_DIR = "unlisted"
+"""Where an appending writer moves files of ``data/episodes/`` that the manifest does not list."""
 WriteMode = Literal["create", "append", "overwrite"]
+"""Where an appending writer moves files of ``data/episodes/`` that the manifest does not list."""
 _COMPRESSION = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
 _TEMP_MARK = ".tmp-"
-
-
-class DatasetError(ValueError):
-    """A dataset file is missing, damaged, incompatible or in the way; the message names the file."""
-
-
-@dataclass(frozen=True)
-class EpisodeArrays:
-    """One episode in Minari's field layout: T steps, T + 1 observations and infos (reset first)."""
-
-    observations: np.ndarray
-    actions: np.ndarray
-    rewards: np.ndarray
-    terminations: np.ndarray
-    truncations: np.ndarray
-    infos: Mapping[str, np.ndarray] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        n_steps = len(self.actions)
-        if len(self.observations) != n_steps + 1:
-            raise ValueError(
-                f"observations have {len(self.observations)} rows, expected T + 1 = {n_steps + 1}"
-            )
-        for name in ("rewards", "terminations", "truncations"):
-            if getattr(self, name).shape != (n_steps,):
-                raise ValueError(f"{name} has shape {getattr(self, name).shape}, expected ({n_steps},)")
-        for key, values in self.infos.items():
-            if len(values) != n_steps + 1:
-                raise ValueError(f"infos[{key!r}] has {len(values)} rows, expected T + 1 = {n_steps + 1}")
-
-    @property
-    def n_steps(self) -> int:
-        """T, the number of actions."""
-        return len(self.actions)
-
-
-@dataclass(frozen=True)
-class Manifest:
-    """The committed state of a dataset, read from its ``metadata.json``."""
-
-    data_dir: Path
-    metadata: dict[str, Any]
-    episode_files: tuple[Path, ...]
-    episode_sha256: tuple[str, ...]
-    episode_steps: tuple[int, ...]
-
-    @property
-    def n_episodes(self) -> int:
-        """Number of committed episodes."""
-        return len(self.episode_files)
-
-
-def data_dir_of(path: str | os.PathLike[str]) -> Path:
-    """The Minari ``data`` directory of a dataset given as its directory or as the data directory."""
-    path = Path(path)
-    if path.name == DATA_DIR and (path / METADATA_FILE).exists():
-        return path
-    return path / DATA_DIR
+_TEMP_NAME = re.compile(rf"\.[^/]+{re.escape(_TEMP_MARK)}\d+")
+"""The names :func:`_temp_path` and :meth:`DatasetWriter._create` give temporary files."""
 
 
 def dataset_id_for(path: Path) -> str:
@@ -197,78 +172,6 @@ def _space_json(space: gym.Space) -> str:
     return serialize_space(space)
 
 
-def read_manifest(path: str | os.PathLike[str]) -> Manifest:
-    """Read and check a dataset's commit record; ``DatasetError`` names the file that is wrong."""
-    data_dir = data_dir_of(path)
-    metadata_file = data_dir / METADATA_FILE
-    if not metadata_file.is_file():
-        raise DatasetError(f"{path}: not a dataset (missing {metadata_file})")
-    try:
-        metadata = json.loads(metadata_file.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise DatasetError(f"{metadata_file}: unreadable dataset metadata ({error})") from None
-    if not isinstance(metadata, dict) or not isinstance(metadata.get(MANIFEST_KEY), dict):
-        raise DatasetError(f"{metadata_file}: no {MANIFEST_KEY!r} manifest (not written by hcs-gym)")
-    manifest = metadata[MANIFEST_KEY]
-    version = manifest.get("format_version")
-    if version != FORMAT_VERSION:
-        raise DatasetError(
-            f"{metadata_file}: hcs-gym dataset format version {version!r}, this hcs-gym reads "
-            f"version {FORMAT_VERSION}"
-        )
-    entries = manifest.get("episodes")
-    try:
-        files = tuple(data_dir / entry["file"] for entry in entries)
-        digests = tuple(str(entry["sha256"]) for entry in entries)
-        steps = tuple(int(entry["total_steps"]) for entry in entries)
-    except (TypeError, KeyError, ValueError) as error:
-        raise DatasetError(f"{metadata_file}: malformed episode list in the manifest ({error!r})") from None
-    if metadata.get("total_episodes") != len(files) or metadata.get("total_steps") != sum(steps):
-        raise DatasetError(
-            f"{metadata_file}: total_episodes/total_steps ({metadata.get('total_episodes')}, "
-            f"{metadata.get('total_steps')}) disagree with the manifest ({len(files)}, {sum(steps)})"
-        )
-    if not (data_dir / INDEX_FILE).is_file():
-        raise DatasetError(f"{data_dir / INDEX_FILE}: Minari's episode index is missing")
-    return Manifest(data_dir, metadata, files, digests, steps)
-
-
-def read_episode(manifest: Manifest, index: int) -> tuple[EpisodeArrays, dict[str, Any]]:
-    """Episode ``index`` of a dataset and its HDF5 attributes, checked against the manifest."""
-    if not 0 <= index < manifest.n_episodes:
-        raise IndexError(f"{manifest.data_dir}: episode {index} out of range 0..{manifest.n_episodes - 1}")
-    episode_file = manifest.episode_files[index]
-    try:
-        content = episode_file.read_bytes()
-    except FileNotFoundError:
-        raise DatasetError(f"{episode_file}: episode {index} file is missing") from None
-    if hashlib.sha256(content).hexdigest() != manifest.episode_sha256[index]:
-        raise DatasetError(
-            f"{episode_file}: episode {index} is damaged (SHA-256 differs from the manifest: "
-            f"the file was truncated or altered, {len(content)} bytes on disk)"
-        )
-    try:
-        with h5py.File(io.BytesIO(content), "r") as file:
-            attrs = {
-                key: value.item() if isinstance(value, np.generic) else value
-                for key, value in file.attrs.items()
-            }
-            arrays = {
-                name: file[name][()]
-                for name in ("observations", "actions", "rewards", "terminations", "truncations")
-            }
-            infos = {key: dataset[()] for key, dataset in file["infos"].items()}
-        episode = EpisodeArrays(infos=infos, **arrays)
-    except (OSError, KeyError, ValueError, TypeError) as error:
-        raise DatasetError(f"{episode_file}: episode {index} is not a valid episode file ({error})") from None
-    if episode.n_steps != manifest.episode_steps[index]:
-        raise DatasetError(
-            f"{episode_file}: episode {index} has {episode.n_steps} steps, the manifest says "
-            f"{manifest.episode_steps[index]}"
-        )
-    return episode, attrs
-
-
 def _release_lock(data_dir: Path, handle: io.TextIOWrapper) -> None:
     """Remove the lock file while still holding it (so no dataset ships one), then unlock."""
     (data_dir / LOCK_FILE).unlink(missing_ok=True)
@@ -324,7 +227,7 @@ class DatasetWriter:
         self._check_compatible(manifest)
         self._metadata = manifest.metadata
         self._episode_files = manifest.episode_files
-        self._remove_uncommitted()
+        self._set_aside_unlisted()
 
     @property
     def n_episodes(self) -> int:
@@ -449,18 +352,47 @@ class DatasetWriter:
         for key, value in self._spaces.items():
             if manifest.metadata.get(key) != value:
                 raise DatasetError(
-                    f"{metadata_file}: {key} {manifest.metadata.get(key)} differs from the env's {value}"
+                    f"{metadata_file}: {key} {manifest.metadata.get(key)!r:.200} differs from the env's "
+                    f"{value}"
                 )
-        stored_id = json.loads(manifest.metadata.get("env_spec", "{}")).get("id")
-        new_id = json.loads(self._env_spec_json or "{}").get("id")
+        stored_id = _spec_id(manifest.metadata.get("env_spec"), metadata_file)
+        new_id = _spec_id(self._env_spec_json, metadata_file)
         if stored_id != new_id:
             raise DatasetError(f"{metadata_file}: recorded in env {stored_id!r}, not {new_id!r}")
 
-    def _remove_uncommitted(self) -> None:
-        """Delete temporary files and episode files a killed writer left behind (never committed)."""
+    def _set_aside_unlisted(self) -> None:
+        """Delete this writer's kind of temporary files; move anything else the manifest does not list
+        out of ``data/episodes/`` into ``data/unlisted/`` (never overwriting), warning about each."""
         committed = set(self._episode_files)
-        for leftover in (self.data_dir / EPISODE_DIR).iterdir():
-            if leftover not in committed:
+        for leftover in (*self.data_dir.iterdir(), *(self.data_dir / EPISODE_DIR).iterdir()):
+            if _TEMP_NAME.fullmatch(leftover.name) and (leftover.is_file() or leftover.is_symlink()):
                 leftover.unlink()
-        for leftover in self.data_dir.glob(f".*{_TEMP_MARK}*"):
-            leftover.unlink()
+        unlisted = self.data_dir / UNLISTED_DIR
+        for leftover in sorted((self.data_dir / EPISODE_DIR).iterdir()):
+            if leftover in committed:
+                continue
+            unlisted.mkdir(exist_ok=True)
+            target = unlisted / leftover.name
+            suffix = 1
+            while target.exists() or target.is_symlink():
+                target = unlisted / f"{leftover.name}.{suffix}"
+                suffix += 1
+            os.rename(leftover, target)
+            warnings.warn(
+                f"{leftover}: not listed in the dataset's manifest (an episode never committed, or not "
+                f"written by hcs-gym); moved to {target}",
+                stacklevel=3,
+            )
+
+
+def _spec_id(spec_json: Any, metadata_file: Path) -> str | None:
+    """The env id in a stored ``env_spec`` JSON string (None when there is none)."""
+    if spec_json is None:
+        return None
+    try:
+        spec = json.loads(spec_json)
+    except (TypeError, json.JSONDecodeError, RecursionError):
+        spec = None
+    if not isinstance(spec, dict):
+        raise DatasetError(f"{metadata_file}: env_spec is not a JSON object in a string")
+    return spec.get("id")
