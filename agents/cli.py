@@ -7,7 +7,8 @@ Every sub-command lives in its own module under :mod:`agents.commands` and expos
 * ``run(args) -> int`` - the work, importing heavy libraries only here so ``--help`` stays fast.
 
 The sub-command's name is the module's name with ``_`` replaced by ``-`` (``train_rl`` -> ``train-rl``);
-modules whose name starts with ``_`` are helpers, not commands.
+modules whose name starts with ``_`` are helpers, not commands. Every command checks, right after
+parsing, that its outputs can be written (:mod:`agents.commands._outputs`) before it starts work.
 
 Errors are reported here, once for every command: a ValueError or OSError prints one line
 ``hcs-gym CMD: error: ...`` to stderr and exits 2 (``--debug``: the traceback instead); Ctrl-C exits

@@ -109,6 +109,21 @@ def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
     add_road_arguments(parser, "episode e drives the random road of seed S + e")
 
 
+def check_episode_arguments(args: argparse.Namespace) -> None:
+    """``--episodes``, ``--road-seed`` and ``--road-length`` (:func:`add_episode_arguments`), checked
+    before a dataset is opened: ValueError naming the option."""
+    from hcs_gym.checks import check_positive_int, check_seed
+    from hcs_gym.road import RandomRoadConfig
+
+    check_positive_int(args.episodes, "--episodes")
+    check_seed(args.road_seed, "--road-seed")
+    check_seed(args.road_seed + args.episodes - 1, "--road-seed + --episodes - 1")
+    try:
+        RandomRoadConfig(length_m=args.road_length)
+    except ValueError as error:
+        raise ValueError(f"--road-length {args.road_length:g}: {error}") from None
+
+
 def add_write_mode_arguments(parser: argparse.ArgumentParser) -> None:
     """``--append`` or ``--overwrite`` an existing dataset (neither: refuse to touch one)."""
     existing = parser.add_mutually_exclusive_group()

@@ -16,6 +16,7 @@ from agents.commands._options import (
     add_road_arguments,
     listing,
 )
+from agents.commands._outputs import check_writable_dir
 
 HELP = "compare scripted drivers, their HCS and BC models and RL baselines: one table, the thesis, plots"
 
@@ -122,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
     from agents.compare.run import RECORDINGS_DIR
     from agents.scripted import PRESETS
 
+    check_writable_dir(args.out, "--out")
     rl_models = {algo: getattr(args, algo) for algo in RL_ALGORITHMS if getattr(args, algo)}
     try:
         result = compare(

@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.commands._options import PRESET_NAMES, add_out_argument, add_quiet_argument, listing
+from agents.commands._outputs import check_writable_dir
 
 HELP = "the article end to end: train HCS models, Table 3, skill criteria, Fig. 5 traces, Fig. 9 maps"
 
@@ -267,6 +268,7 @@ def run(args: argparse.Namespace) -> int:
 
     start = time.perf_counter()
     drivers = check_arguments(args)
+    check_writable_dir(args.out, "--out")
     out: Path = args.out
     progress = not args.quiet
     references = load_driver_runs([SHIPPED_RECORDINGS / f"{d}-train-v0" for d in PRESETS])

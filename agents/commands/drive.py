@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import re
 
-from agents.commands._options import add_dataset_arguments, output_path, write_mode
+from agents.commands._options import add_dataset_arguments, check_episode_arguments, output_path, write_mode
+from agents.commands._outputs import check_dataset_dir, removed_if_left_empty
 
 HELP = "drive HCSDriving-v0 yourself (keyboard or gamepad, real time) and record it as a Minari dataset"
 
@@ -34,16 +35,18 @@ def run(args: argparse.Namespace) -> int:
             f"driver name {args.driver!r} must start with a letter and contain only "
             "letters, digits, '_', '.', '-'"
         )
-    out = output_path(args, args.driver)
-    result = drive_session(
-        args.driver,
-        out,
-        n_episodes=args.episodes,
-        road_seed=args.road_seed,
-        road_length_m=args.road_length,
-        mode=write_mode(args),
-        input_mode=args.input,
-    )
+    check_episode_arguments(args)
+    out = check_dataset_dir(output_path(args, args.driver), "--out", write_mode(args))
+    with removed_if_left_empty(out):
+        result = drive_session(
+            args.driver,
+            out,
+            n_episodes=args.episodes,
+            road_seed=args.road_seed,
+            road_length_m=args.road_length,
+            mode=write_mode(args),
+            input_mode=args.input,
+        )
     for index, reason in zip(result.episodes, result.end_reasons, strict=True):
         print(f"episode {index}: {reason}")
     print(f"{len(result.episodes)} episode(s) → {out}")

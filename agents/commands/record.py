@@ -9,10 +9,12 @@ from agents.commands._options import (
     PRESET_NAMES,
     add_dataset_arguments,
     add_quiet_argument,
+    check_episode_arguments,
     listing,
     output_path,
     write_mode,
 )
+from agents.commands._outputs import check_dataset_dir, removed_if_left_empty
 
 HELP = "record a scripted driver preset (headless, progress bar) into a Minari dataset"
 
@@ -60,32 +62,35 @@ def run(args: argparse.Namespace) -> int:
     from hcs_gym.recording import DriverInfo, Perturbation, record
 
     out = output_path(args, args.driver)
-    try:
-        driver = preset(args.driver, seed=args.noise_seed)
-        perturbation = None
-        if args.perturb is not None:
-            perturbation = Perturbation(
-                steer_std_rad=args.perturb[0],
-                force_std_n=args.perturb[1],
-                hold_steps=args.perturb_hold,
-                active_fraction=args.perturb_fraction,
-                seed=args.perturb_seed,
-            )
-        committed: list[str] = []
-        record(
-            driver,
-            DriverInfo.of(driver, args.driver, "scripted"),
-            out,
-            n_episodes=args.episodes,
-            road_seed=args.road_seed,
-            road_length_m=args.road_length,
-            mode=write_mode(args),
-            perturbation=perturbation,
-            progress=not args.quiet,
-            on_commit=lambda index, run: committed.append(
-                f"episode {index}: {run.n_steps} steps, {run.end_reason}"
-            ),
+    driver = preset(args.driver, seed=args.noise_seed)
+    check_episode_arguments(args)
+    perturbation = None
+    if args.perturb is not None:
+        perturbation = Perturbation(
+            steer_std_rad=args.perturb[0],
+            force_std_n=args.perturb[1],
+            hold_steps=args.perturb_hold,
+            active_fraction=args.perturb_fraction,
+            seed=args.perturb_seed,
         )
+    check_dataset_dir(out, "--out", write_mode(args))
+    committed: list[str] = []
+    try:
+        with removed_if_left_empty(out):
+            record(
+                driver,
+                DriverInfo.of(driver, args.driver, "scripted"),
+                out,
+                n_episodes=args.episodes,
+                road_seed=args.road_seed,
+                road_length_m=args.road_length,
+                mode=write_mode(args),
+                perturbation=perturbation,
+                progress=not args.quiet,
+                on_commit=lambda index, run: committed.append(
+                    f"episode {index}: {run.n_steps} steps, {run.end_reason}"
+                ),
+            )
     except KeyboardInterrupt:
         print(f"interrupted: {len(committed)} episode(s) of this session are safe in {out}", file=sys.stderr)
         return 130

@@ -5,7 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from agents.commands._options import add_episode_arguments, add_write_mode_arguments, write_mode
+from agents.commands._options import (
+    add_episode_arguments,
+    add_write_mode_arguments,
+    check_episode_arguments,
+    write_mode,
+)
+from agents.commands._outputs import check_dataset_dir, removed_if_left_empty
 
 HELP = "drive an HCS model on seeded random roads (optionally in the window, optionally recorded)"
 
@@ -37,8 +43,9 @@ def run(args: argparse.Namespace) -> int:
 
     env_kwargs = {"render_mode": "human"} if args.render else {}
     runs: list[tuple[int, EpisodeRun]] = []
-    if args.episodes < 1:
-        raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+    check_episode_arguments(args)
+    if args.record is not None:
+        check_dataset_dir(args.record, "--record", write_mode(args))
     agent = HCSAgent.load(args.model)
     if args.record is not None:
         driver = DriverInfo(
@@ -46,17 +53,18 @@ def run(args: argparse.Namespace) -> int:
             "model",
             {"model_file": str(args.model), "representation": agent.representation.to_dict()},
         )
-        record(
-            agent,
-            driver,
-            args.record,
-            n_episodes=args.episodes,
-            road_seed=args.road_seed,
-            road_length_m=args.road_length,
-            mode=write_mode(args),
-            env_kwargs=env_kwargs,
-            on_commit=lambda index, run: runs.append((index, run)),
-        )
+        with removed_if_left_empty(args.record):
+            record(
+                agent,
+                driver,
+                args.record,
+                n_episodes=args.episodes,
+                road_seed=args.road_seed,
+                road_length_m=args.road_length,
+                mode=write_mode(args),
+                env_kwargs=env_kwargs,
+                on_commit=lambda index, run: runs.append((index, run)),
+            )
     else:
         env = gym.make(hcs_gym.ENV_ID, **env_kwargs)
         try:

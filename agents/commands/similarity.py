@@ -25,6 +25,7 @@ from agents.commands._options import (
     add_road_arguments,
     add_seed_argument,
 )
+from agents.commands._outputs import check_writable_dir
 
 HELP = "similarity matrix (Table 3) of drivers and HCS models, ceiling, and driver classification"
 DEFAULT_OUT = Path("runs/similarity")
@@ -122,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.roads is not None and not args.models:
         raise ValueError("--roads chooses where --models are rolled out; give --models too")
+    check_writable_dir(args.out, "--out")
     references = load_driver_runs(args.recordings)
     held_out = None if args.held_out is None else load_driver_runs(args.held_out)
     rollouts = None

@@ -11,6 +11,7 @@ from agents.commands._options import (
     add_representation_arguments,
     add_training_arguments,
 )
+from agents.commands._outputs import check_writable_file
 
 HELP = "train an HCS model (input representation + cascade network) on recordings; progress bar"
 
@@ -36,7 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def fit_and_save(agent: Any, args: argparse.Namespace) -> None:
     """Fit ``agent`` (an HCSAgent or BCAgent) on ``args.recordings`` - by ``args.dagger_rounds`` of
-    expert relabelling when > 0 - and save it to ``args.out``; ValueError on bad input."""
+    expert relabelling when > 0 - and save it to ``args.out`` (its directory made if missing); ValueError
+    on bad input."""
     from agents.imitation.dagger import dagger, expert_for
     from agents.imitation.hcs import load_episodes
 
@@ -48,6 +50,7 @@ def fit_and_save(agent: Any, args: argparse.Namespace) -> None:
         dagger(agent, expert_for(episodes), episodes, args.dagger_rounds, validation)
     else:
         agent.fit(episodes, validation)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
     agent.save(args.out)
 
 
@@ -55,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from agents.imitation.hcs import HCSAgent
     from hcs_gym.representation import InputRepresentation
 
+    check_writable_file(args.out, "--out")
     start = time.perf_counter()
     representation = InputRepresentation(args.n_s, args.n_c, args.n_r, args.tau, args.delay)
     agent = HCSAgent(

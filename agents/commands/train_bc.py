@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from agents.commands._options import BC_ACTIVATIONS, add_representation_arguments, add_training_arguments
+from agents.commands._outputs import check_writable_file
 from agents.commands.train import fit_and_save
 
 HELP = "train a behaviour-cloning MLP on recordings (the HCS agent's representation and targets)"
@@ -49,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
     from agents.imitation.hcs import HCSAgent
     from hcs_gym.representation import InputRepresentation
 
+    check_writable_file(args.out, "--out")
     params = {
         **({} if args.steer_deadband is None else {"steer_deadband_rad": args.steer_deadband}),
         "activation": args.activation,

@@ -12,6 +12,7 @@ from agents.commands._options import (
     add_quiet_argument,
     add_seed_argument,
 )
+from agents.commands._outputs import check_writable_dir
 
 HELP = "train an RL baseline (PPO, SAC or TD3 of stable-baselines3) on generated roads, with held-out checks"
 
@@ -72,6 +73,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from agents.rl import train_rl
 
+    check_writable_dir(args.out, "--out")
     try:
         result = train_rl(
             args.algo,
