@@ -12,6 +12,7 @@ from agents import cli
 from agents.commands import _options
 
 COMMANDS = (
+    "check",
     "compare",
     "demo",
     "drive",

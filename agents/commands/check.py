@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 HELP = "check a recorded dataset: a table of its episodes, intact or damaged and why (1 if any is damaged)"
@@ -16,11 +15,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from hcs_gym.recording import check_dataset
 
-    try:
-        statuses = check_dataset(args.path)
-    except ValueError as error:
-        print(f"hcs-gym check: error: {error}", file=sys.stderr)
-        return 2
+    statuses = check_dataset(args.path)  # not a dataset: ValueError, reported by agents.cli (exit 2)
     print(f"{'episode':>7}  {'steps':>6}  {'state':<7}  file / problem")
     for status in statuses:
         state = "intact" if status.intact else "DAMAGED"

@@ -56,10 +56,10 @@ import numpy as np
 import hcs_gym
 from hcs_gym.dynamics import VehicleParams
 from hcs_gym.env import HCSDrivingEnv
-from hcs_gym.layout import DT_S
+from hcs_gym.layout import DEFAULT_TIME_LIMIT_S, DT_S
 from hcs_gym.recording.manifest import MAX_EPISODE_STEPS
 from hcs_gym.road import RandomRoadConfig, Road
-from hcs_gym.simulation import DEFAULT_TIME_LIMIT_S, EnvConfig
+from hcs_gym.simulation import EnvConfig
 
 SCHEMA_VERSION = 2
 DRIVER_KINDS = ("human", "scripted", "model")
