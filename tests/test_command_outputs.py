@@ -18,9 +18,10 @@ from hcs_gym.recording.storage import read_manifest
 ROAD = ["--road-length", "150"]
 
 # command -> (argv before the output path, the output option, "file" or "dir", the work it must not start)
+LOAD_DEMONSTRATIONS = "agents.imitation.demonstrations.load_episodes"
 COMMANDS: dict[str, tuple[list[str], str, str, tuple[str, ...]]] = {
-    "train": (["train", "--recordings", "r"], "--out", "file", ("agents.imitation.hcs.load_episodes",)),
-    "train-bc": (["train-bc", "--recordings", "r"], "--out", "file", ("agents.imitation.hcs.load_episodes",)),
+    "train": (["train", "--recordings", "r"], "--out", "file", (LOAD_DEMONSTRATIONS,)),
+    "train-bc": (["train-bc", "--recordings", "r"], "--out", "file", (LOAD_DEMONSTRATIONS,)),
     "train-rl": (["train-rl", "--algo", "ppo", "--timesteps", "8"], "--out", "dir", ("agents.rl.train_rl",)),
     "compare": (["compare", "--budget", "tiny"], "--out", "dir", ("agents.compare.compare",)),
     "record": (["record", "--driver", "stan", *ROAD], "--out", "dir", ("hcs_gym.recording.record",)),

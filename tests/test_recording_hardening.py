@@ -15,6 +15,7 @@ import h5py
 import numpy as np
 import pytest
 
+from agents.cli import main as cli_main
 from agents.commands import check as check_command
 from agents.scripted import LaneKeepingDriver
 from hcs_gym.env import COMMAND_SLICE, HCSDrivingEnv
@@ -410,8 +411,8 @@ def test_cli_check_prints_the_table_and_exits_1_when_damaged(dataset, capsys):
     rows = [line.split() for line in capsys.readouterr().out.splitlines()]
     assert [row[:3] for row in rows[1:4]] == [["0", rows[1][1], "DAMAGED"], ["1", rows[2][1], "intact"],
                                                ["2", rows[3][1], "intact"]]  # fmt: skip
-    assert check_command.run(parser.parse_args([str(dataset / "nothing")])) == 2
-    assert "not a dataset" in capsys.readouterr().err
+    assert cli_main(["check", str(dataset / "nothing")]) == 2  # reported once, by agents.cli
+    assert "hcs-gym check: error:" in (err := capsys.readouterr().err) and "not a dataset" in err
 
 
 # -- 6. malformed documents: DatasetError naming the file and the key --------------------------------------
