@@ -6,9 +6,12 @@ what was given, so a caller can validate everything before any work starts.
 
 from __future__ import annotations
 
+import math
 import numbers
 from collections.abc import Iterable
 from typing import Any
+
+import numpy as np
 
 SEED_LIMIT = 2**63
 """Seeds are integers in [0, 2**63): what numpy's generators and the counter-based road hash accept."""
@@ -56,3 +59,45 @@ def check_seeds(seeds: int | Iterable[int], name: str = "seeds") -> list[int]:
     if len(set(checked)) != len(checked):
         raise ValueError(f"{name} must not repeat, got {checked}")
     return checked
+
+
+_KIND_NAMES = {"b": "bool", "c": "complex", "O": "Python object", "U": "string", "S": "bytes"}
+
+
+def check_finite_number(
+    value: Any, name: str, minimum: float | None = None, maximum: float | None = None
+) -> float:
+    """``value`` as a float: a real number (not a bool or a string), finite, in [minimum, maximum]
+    (either bound optional), else ValueError naming ``name``."""
+    number = math.nan
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        try:
+            number = float(value)
+        except OverflowError:  # an int beyond float's range
+            number = math.inf
+    ok = math.isfinite(number) and (minimum is None or number >= minimum)
+    ok = ok and (maximum is None or number <= maximum)
+    if not ok:
+        bounds = "" if minimum is None else f" >= {minimum:g}"
+        if maximum is not None:
+            bounds = f" <= {maximum:g}" if minimum is None else f" in [{minimum:g}, {maximum:g}]"
+        raise ValueError(f"{name} must be a finite real number{bounds}, got {value!r}")
+    return number
+
+
+def check_real_array(value: Any, shape: tuple[int, ...], name: str, layout: str = "") -> np.ndarray:
+    """``value`` as a numpy array of real numbers (float or int dtype, not bool, complex, object or
+    string) of exactly ``shape``, without a copy or a cast; else ValueError naming ``name``.
+    ``layout`` (e.g. ``" = [delta_rad, P_f_N]"``) follows the shape in the message."""
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError):  # ragged nesting, objects numpy cannot hold
+        raise ValueError(f"{name} must be an array of shape {shape}{layout}, got {value!r}") from None
+    if array.dtype.kind not in "iuf":
+        kind = _KIND_NAMES.get(array.dtype.kind, str(array.dtype))
+        raise ValueError(
+            f"{name} must hold real numbers (float or int), got {kind} values (dtype {array.dtype})"
+        )
+    if array.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}{layout}, got shape {array.shape}")
+    return array

@@ -7,7 +7,9 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
+from hcs_gym.checks import check_non_negative_int, check_real_array
 from hcs_gym.dynamics import N_STATE, VEHICLE_STATE_NAMES, VehicleParams
 from hcs_gym.layout import (
     COMMAND_SLICE,
@@ -49,6 +51,7 @@ from hcs_gym.simulation.columns import (
     K_KEY,
     K_STEPS,
 )
+from hcs_gym.simulation.core import check_reset_options
 
 __all__ = [
     "COMMAND_SLICE",
@@ -78,6 +81,8 @@ __all__ = [
 # Generous physical bounds of the observation (never clipped): speeds up to 100 m/s (the top speed is
 # 56.7 m/s and no start speed may exceed it), yaw rates up to 20 rad/s, preview points within the 100 m
 # horizon plus the car's distance from the median (at most half the road width, +1 step, at the end).
+ACTION_LAYOUT = " = [delta_rad, P_f_N]"
+"""What the action's values are, for error messages."""
 OBS_SPEED_BOUND_MPS = 100.0
 OBS_YAW_RATE_BOUND_RADPS = 20.0
 OBS_PREVIEW_BOUND_M = 250.0
@@ -128,7 +133,9 @@ class HCSDrivingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     The action is cast to float32 first (so a stored float32 action replays bit-exactly); values
     outside the limits are clipped to them and ``info["action_clipped"]`` is True; an action with a
-    NaN or inf, or of a shape other than (2,), raises ValueError and leaves the car unchanged.
+    NaN or inf (also after the cast: beyond +-3.4e38), of a shape other than (2,), or not of real
+    numbers (float or int; bool, complex, object and string arrays are refused) raises ValueError
+    and leaves the car unchanged.
     RL code can use ``gymnasium.wrappers.RescaleAction(env, -1, 1)``.
 
     ## Observation Space
@@ -182,6 +189,8 @@ class HCSDrivingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     Checked after every physics step, off_road first, then spin_out, road_end, time_limit (an action
     repeat stops at the first end). Stepping on after an end continues the physics; call ``reset()``.
+    ``step()`` or ``render()`` before the first ``reset()`` raises ``gymnasium.error.ResetNeeded``
+    (as ``gym.make``'s OrderEnforcing wrapper does).
 
     ## Arguments
 
@@ -199,13 +208,18 @@ class HCSDrivingEnv(gym.Env[np.ndarray, np.ndarray]):
       ``{"generator": "s_curve", "radius_m": 60}``, or a highway-env env id like ``"racetrack-v1"``
       (see :func:`hcs_gym.road.resolve_road`).
     * ``random_road``: keyword arguments of :class:`~hcs_gym.road.RandomRoadConfig`.
-    * ``speed_mps``: start speed, in [0, top speed]; ``action_repeat``: physics steps per env step;
-      ``time_limit_s``; ``lateral_penalty_mps``; ``vehicle``: a
-      :class:`~hcs_gym.dynamics.VehicleParams` or its keyword arguments.
+    * ``speed_mps``: start speed, in [0, top speed]; ``action_repeat``: physics steps per env step,
+      an integer in [1, time-limit steps]; ``time_limit_s`` >= ``DT_S``; ``lateral_penalty_mps`` >= 0;
+      ``vehicle``: a :class:`~hcs_gym.dynamics.VehicleParams` or its keyword arguments.
 
-    ``reset(seed=None, options=None)`` options (anything else raises ValueError):
-    ``{"road": <any value ``road`` takes>, "speed_mps": float}`` for this episode only; a road shorter
-    than the 100 m preview horizon or a speed outside [0, top speed] raises ValueError.
+    Numbers must be finite real numbers (int or float; a bool or a string raises ValueError naming
+    the argument), integers must be integers; ``random_road`` and ``vehicle`` dicts with unknown keys
+    raise ValueError listing the known ones.
+
+    ``reset(seed=None, options=None)``: ``seed`` None or an integer >= 0; ``options`` None or a dict
+    (anything else raises ValueError) with the keys ``{"road": <any value ``road`` takes>,
+    "speed_mps": float}`` for this episode only; other keys, a road shorter than the 100 m preview
+    horizon or a speed outside [0, top speed] raise ValueError.
 
     ``info`` of every step and reset: ``"pose"`` (np.ndarray (3,) float64, world x_m, y_m, psi_rad),
     ``"arc_length_m"``, ``"lateral_offset_m"`` (+ left of the median), ``"heading_error_rad"``,
@@ -263,6 +277,9 @@ class HCSDrivingEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict]:
+        if seed is not None:
+            seed = check_non_negative_int(seed, "seed")
+        options = check_reset_options(options)
         super().reset(seed=seed)
         fresh_key = seed is not None or self._sim.car_i[0, K_KEY] < 0
         key = int(self.np_random.integers(0, 2**63)) if fresh_key else None
@@ -275,9 +292,9 @@ class HCSDrivingEnv(gym.Env[np.ndarray, np.ndarray]):
         return out.obs[0].copy(), self._info(out.info, 0)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
-        a = np.asarray(action, dtype=np.float32)
-        if a.shape != (2,):
-            raise ValueError(f"action must have shape (2,) = [delta_rad, P_f_N], got shape {a.shape}")
+        if not self._sim.all_reset:
+            raise ResetNeeded("HCSDrivingEnv: call reset() before step()")
+        a = check_real_array(action, (2,), "action", ACTION_LAYOUT).astype(np.float32, copy=False)
         out = self._sim.step(a.reshape(1, 2))
         end = int(self._sim.car_i[0, K_END])
         if self.render_mode == "human":
@@ -294,6 +311,8 @@ class HCSDrivingEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
+        if not self._sim.all_reset:
+            raise ResetNeeded("HCSDrivingEnv: call reset() before render()")
         if self._renderer is None:
             from hcs_gym.render import Renderer
 

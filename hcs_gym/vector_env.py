@@ -21,24 +21,31 @@ when some car's episode ended. Arrays returned by ``step`` and ``reset`` are new
 ``reset(seed=..., options=...)`` takes the single env's options (``"road"``, ``"speed_mps"``, applied
 to every car reset) plus Gymnasium's ``"reset_mask"`` (a bool array (N,)) to reset only some cars.
 Autoresets always use the env's default road and speed. ``render_mode`` must be None.
+
+Bad input raises as in the single env: ``step`` before every car was reset raises
+``gymnasium.error.ResetNeeded``; actions not of real numbers or not of shape (N, 2), options that are
+not a dict or have unknown keys, and seeds that are not integers >= 0 raise ValueError.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from gymnasium.error import ResetNeeded
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from hcs_gym.checks import check_positive_int, is_integer
+from hcs_gym.checks import check_non_negative_int, check_positive_int, check_real_array, is_integer
 from hcs_gym.dynamics import N_STATE
-from hcs_gym.env import action_space, observation_space
+from hcs_gym.env import ACTION_LAYOUT, action_space, observation_space
 from hcs_gym.layout import DEFAULT_LATERAL_PENALTY_MPS, DEFAULT_SPEED_MPS, DEFAULT_TIME_LIMIT_S, END_REASONS
 from hcs_gym.road import Road
 from hcs_gym.simulation import EnvConfig, Simulation, StepOutput
 from hcs_gym.simulation.columns import I_ARC, I_CLIPPED, I_POSE, INFO_KEYS, K_KEY
+from hcs_gym.simulation.core import RESET_OPTION_KEYS, check_reset_options
 
 _END_NAMES = np.array([None, *END_REASONS[1:]], dtype=object)
 
@@ -91,11 +98,11 @@ class HCSDrivingVectorEnv(VectorEnv):
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        options = dict(options or {})
+        options = check_reset_options(options, (*RESET_OPTION_KEYS, "reset_mask"))
         mask = self._reset_mask(options.pop("reset_mask", None))
         seeds = self._seeds(seed)
-        if isinstance(seed, int):
-            self._np_random, self._np_random_seed = seeding.np_random(seed)
+        if is_integer(seed):
+            self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
         keys: list[int | None] = [None] * self.num_envs
         for i in np.flatnonzero(mask):
             if seeds[i] is not None or self._sim.car_i[i, K_KEY] < 0:
@@ -107,11 +114,13 @@ class HCSDrivingVectorEnv(VectorEnv):
     def step(
         self, actions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        a = np.asarray(actions, dtype=np.float32)
-        if a.shape != (self.num_envs, 2):
-            raise ValueError(
-                f"actions must have shape ({self.num_envs}, 2) = [delta_rad, P_f_N] per car, got {a.shape}"
+        if not self._sim.all_reset:
+            raise ResetNeeded(
+                f"HCSDrivingVectorEnv: call reset() before step() (cars {self._sim.never_reset()} have "
+                "never been reset)"
             )
+        layout = ACTION_LAYOUT + " per car"
+        a = check_real_array(actions, (self.num_envs, 2), "actions", layout).astype(np.float32, copy=False)
         out = self._sim.step(a, self._pending)
         ended = out.terminated | out.truncated
         infos = self._infos(out, self._all_true, ended)
@@ -141,15 +150,17 @@ class HCSDrivingVectorEnv(VectorEnv):
 
     # -- helpers -----------------------------------------------------------------------------------
     def _car_index(self, i: int) -> int:
-        if not 0 <= int(i) < self.num_envs:
-            raise ValueError(f"car index must be in [0, {self.num_envs}), got {i}")
+        if not (is_integer(i) and 0 <= i < self.num_envs):
+            raise ValueError(f"car index must be an integer in [0, {self.num_envs}), got {i!r}")
         return int(i)
 
     def _reset_mask(self, mask: Any) -> np.ndarray:
         if mask is None:
             return np.ones(self.num_envs, dtype=np.bool_)
         if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (self.num_envs,):
-            raise ValueError(f"options['reset_mask'] must be a bool numpy array of shape ({self.num_envs},)")
+            raise ValueError(
+                f"options['reset_mask'] must be a bool numpy array of shape ({self.num_envs},), got {mask!r}"
+            )
         if not mask.any():
             raise ValueError("options['reset_mask'] must select at least one car")
         return mask
@@ -158,13 +169,13 @@ class HCSDrivingVectorEnv(VectorEnv):
         if seed is None:
             return [None] * self.num_envs
         if is_integer(seed):
-            return [int(seed) + i for i in range(self.num_envs)]
-        seeds = list(seed)
-        if len(seeds) != self.num_envs:
-            raise ValueError(
-                f"seed must be an int or a list of {self.num_envs} seeds, got {len(seeds)} seeds"
-            )
-        return seeds
+            first = check_non_negative_int(seed, "seed")
+            return [first + i for i in range(self.num_envs)]
+        if not isinstance(seed, Sequence | np.ndarray) or isinstance(seed, str | bytes):
+            raise ValueError(f"seed must be None, an integer >= 0 or a list of {self.num_envs}, got {seed!r}")
+        if len(seed) != self.num_envs:
+            raise ValueError(f"seed must be an int or a list of {self.num_envs} seeds, got {len(seed)} seeds")
+        return [None if s is None else check_non_negative_int(s, f"seed[{i}]") for i, s in enumerate(seed)]
 
     def _infos(self, out: StepOutput, mask: np.ndarray, ended: np.ndarray | None = None) -> dict[str, Any]:
         """Gymnasium-style batched info: each key an array over cars plus its ``_key`` mask."""

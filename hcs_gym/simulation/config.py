@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
-from hcs_gym.checks import check_positive_int
+from hcs_gym.checks import check_finite_number, check_positive_int
 from hcs_gym.dynamics import DEFAULT_VEHICLE, VehicleParams
 from hcs_gym.layout import (
     DEFAULT_LATERAL_PENALTY_MPS,
@@ -45,25 +44,30 @@ class EnvConfig:
         vehicle: VehicleParams | Mapping[str, Any] | None = None,
     ) -> EnvConfig:
         """Validate the env's keyword arguments (ValueError naming the argument)."""
-        if isinstance(vehicle, Mapping):
-            vehicle = VehicleParams(**vehicle)
-        vehicle = vehicle or DEFAULT_VEHICLE
-        if isinstance(random_road, Mapping):
-            random_road = RandomRoadConfig(**random_road)
-        random_road = random_road or RandomRoadConfig()
+        vehicle = _parameters(vehicle, VehicleParams, "vehicle", DEFAULT_VEHICLE)
+        random_road = _parameters(random_road, RandomRoadConfig, "random_road", RandomRoadConfig())
+        time_limit_s = check_finite_number(time_limit_s, "time_limit_s")
+        if time_limit_s < DT_S:
+            raise ValueError(
+                f"time_limit_s must be finite and > 0, at least one physics step of {DT_S} s, "
+                f"got {time_limit_s!r}"
+            )
         action_repeat = check_positive_int(action_repeat, "action_repeat")
-        if not (math.isfinite(time_limit_s) and time_limit_s > 0.0):
-            raise ValueError(f"time_limit_s must be finite and > 0, got {time_limit_s!r}")
-        if not (math.isfinite(lateral_penalty_mps) and lateral_penalty_mps >= 0.0):
-            raise ValueError(f"lateral_penalty_mps must be finite and >= 0, got {lateral_penalty_mps!r}")
+        time_limit_steps = round(time_limit_s / DT_S)
+        if action_repeat > time_limit_steps:
+            raise ValueError(
+                f"action_repeat must be <= the time limit's {time_limit_steps} physics steps "
+                f"(time_limit_s / {DT_S} s), got {action_repeat}"
+            )
+        lateral_penalty_mps = check_finite_number(lateral_penalty_mps, "lateral_penalty_mps", 0.0)
         resolved = check_road(resolve_road(road), "road")
         return cls(
             resolved,
             random_road,
             check_speed(speed_mps, vehicle, "speed_mps"),
             action_repeat,
-            float(time_limit_s),
-            float(lateral_penalty_mps),
+            time_limit_s,
+            lateral_penalty_mps,
             vehicle,
         )
 
@@ -87,12 +91,9 @@ class EnvConfig:
 
 def check_speed(speed_mps: Any, vehicle: VehicleParams, name: str) -> float:
     """A start speed in [0, top speed] m/s, else ValueError naming ``name``."""
-    try:
-        speed = float(speed_mps)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number of m/s, got {speed_mps!r}") from None
+    speed = check_finite_number(speed_mps, name, 0.0)
     top = vehicle.top_speed_mps()
-    if not (math.isfinite(speed) and 0.0 <= speed <= top):
+    if speed > top:
         raise ValueError(f"{name} must be in [0, {top:.2f}] m/s (the car's top speed), got {speed_mps!r}")
     return speed
 
@@ -105,3 +106,21 @@ def check_road(road: Road | None, name: str) -> Road | None:
             "horizon"
         )
     return road
+
+
+def _parameters(value: Any, kind: type, name: str, default: Any) -> Any:
+    """``value`` as a ``kind`` (VehicleParams or RandomRoadConfig): None gives ``default``, a mapping
+    its keyword arguments (unknown keys raise ValueError listing the known ones)."""
+    if value is None:
+        return default
+    if isinstance(value, kind):
+        return value
+    if not isinstance(value, Mapping):
+        raise ValueError(
+            f"{name} must be None, a {kind.__name__} or a dict of its keyword arguments, got {value!r}"
+        )
+    known = [f.name for f in fields(kind) if f.init]
+    unknown = sorted((key for key in value if key not in known), key=repr)
+    if unknown:
+        raise ValueError(f"{name} has unknown key(s) {unknown}; known: {known}")
+    return kind(**value)

@@ -63,6 +63,19 @@ class StepOutput(NamedTuple):
     info: np.ndarray
 
 
+def check_reset_options(options: Any, allowed: Sequence[str] = RESET_OPTION_KEYS) -> dict[str, Any]:
+    """``reset``'s ``options`` as a new dict: None or a mapping with keys from ``allowed``, else
+    ValueError."""
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"reset options must be a dict or None, got {type(options).__name__} {options!r}")
+    unknown = sorted((key for key in options if key not in allowed), key=repr)
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {unknown}; allowed: {list(allowed)}")
+    return dict(options)
+
+
 def new_step_output(n_cars: int) -> StepOutput:
     """Fresh, uninitialised step outputs for ``n_cars`` cars."""
     return StepOutput(
@@ -97,6 +110,7 @@ class Simulation:
         self.car_f = np.zeros((self.n_cars, N_CAR_FLOATS))
         self.car_i = np.zeros((self.n_cars, N_CAR_INTS), dtype=np.int64)
         self.car_i[:, K_KEY] = -1  # never reset
+        self.all_reset = False  # every car has started an episode (stepping needs it)
         self._table = np.empty((self.n_cars * self._private_rows, N_TABLE_COLUMNS))
         self._table.fill(0.0)  # touch every page now, not on first use inside the stepping loop
         self._shared: list[tuple[Road, int, int]] = []  # (road, begin row, rows)
@@ -184,10 +198,7 @@ class Simulation:
         episode; a car never reset before must get a key). ``seeds[i]`` is recorded in the metadata.
         ``options``: ``{"road": ..., "speed_mps": ...}`` (see HCSDrivingEnv.reset).
         """
-        options = dict(options or {})
-        unknown = sorted(set(options) - set(RESET_OPTION_KEYS))
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {unknown}; allowed: {list(RESET_OPTION_KEYS)}")
+        options = check_reset_options(options)
         road = check_road(resolve_road(options["road"]), "options['road']") if "road" in options else None
         speed = (
             check_speed(options["speed_mps"], self.config.vehicle, "options['speed_mps']")
@@ -216,6 +227,7 @@ class Simulation:
                 self.car_i[i, K_EPISODE] = 0
                 self._reset_seeds[i] = seeds[i]
         self._custom_roads[cars] = road
+        self.all_reset = self.all_reset or bool((self.car_i[:, K_KEY] >= 0).all())
         self._any_custom = self._any_custom or road is not None
         reset_cars(
             modes,
@@ -275,9 +287,16 @@ class Simulation:
             out.info,
         )
         if bad >= 0:
-            raise ValueError(f"action {actions[bad].tolist()} of car {bad} is not finite (NaN or inf)")
+            raise ValueError(
+                f"action {actions[bad].tolist()} of car {bad} is not finite (NaN or inf; the action is cast "
+                "to float32 first, which turns values beyond +-3.4e38 into inf)"
+            )
         self.last = out
         return out
+
+    def never_reset(self) -> list[int]:
+        """Indices of the cars that have not started an episode yet."""
+        return np.flatnonzero(self.car_i[:, K_KEY] < 0).tolist()
 
     def end_codes(self) -> np.ndarray:
         """(N,) END_* code of each car's last step (0 while the episode runs)."""
