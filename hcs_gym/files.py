@@ -16,6 +16,7 @@ header and its arrays under a prefix (:func:`with_prefix`, :func:`under_prefix`)
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 import zipfile
@@ -25,6 +26,8 @@ from typing import Any
 
 import numpy as np
 from numpy.lib.npyio import NpzFile
+
+from hcs_gym.limits import check_memory
 
 HEADER_ENTRY = "header"
 """The npz entry holding the JSON header."""
@@ -85,15 +88,26 @@ def read_model_file(
     if not path.is_file():
         raise error(f"{path}: no such {what} file")
     try:
-        data = np.load(path, allow_pickle=False)
+        data = np.load(path, mmap_mode="r", allow_pickle=False)  # a lone .npy is mapped, not read
         if not isinstance(data, NpzFile):
             raise ValueError("one array, not an npz archive")
-        with data:
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as problem:
+        raise error(f"{path}: not a readable {what} file ({problem})") from problem
+    with data:
+        try:
+            declared = declared_bytes(data)
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as problem:
+            raise error(f"{path}: not a readable {what} file ({problem})") from problem
+        try:
+            check_memory(declared, f"{path}: loading this {what} file", "the array sizes its entries declare")
+        except ValueError as problem:
+            raise error(str(problem)) from None
+        try:
             text = str(data[HEADER_ENTRY]) if HEADER_ENTRY in data.files else None
             arrays = {name: np.array(data[name]) for name in data.files if name != HEADER_ENTRY}
-        header = None if text is None else json.loads(text)
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as problem:  # JSON errors are ValueErrors
-        raise error(f"{path}: not a readable {what} file ({problem})") from problem
+            header = None if text is None else json.loads(text)
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as problem:  # JSON errors are ValueErrors
+            raise error(f"{path}: not a readable {what} file ({problem})") from problem
     if text is None:
         raise error(f"{path}: not a {what} file (missing its {HEADER_ENTRY!r} entry)")
     if not isinstance(header, dict):
@@ -110,6 +124,52 @@ def read_model_file(
     if missing:
         raise error(f"{path}: damaged {what} file, missing {missing}")
     return header, arrays
+
+
+def declared_bytes(data: NpzFile) -> int:
+    """Bytes the entries of an npz archive declare in their ``.npy`` headers (read without loading
+    them); ValueError for an entry that is not an ``.npy`` array."""
+    readers = {(1, 0): np.lib.format.read_array_header_1_0, (2, 0): np.lib.format.read_array_header_2_0}
+    total = 0
+    for member in data.zip.namelist():
+        with data.zip.open(member) as handle:
+            version = np.lib.format.read_magic(handle)
+            if version not in readers:
+                raise ValueError(f"entry {member} is an .npy file of version {version}, not 1.0 or 2.0")
+            shape, _, dtype = readers[version](handle)
+        total += math.prod(shape) * dtype.itemsize
+    return total
+
+
+def check_array(
+    arrays: Mapping[str, np.ndarray],
+    name: str,
+    shape: tuple[int, ...],
+    path: str | os.PathLike[str] | None = None,
+    error: type[ValueError] = ValueError,
+    why: str = "",
+    positive: bool = False,
+) -> np.ndarray:
+    """``arrays[name]`` if it exists, is numeric, has ``shape`` and only finite values (and, with
+    ``positive``, only values > 0); else ``error`` naming the file (``path``, if given), the array,
+    the expected and the found shape or the first bad value. ``why`` says where the expected shape
+    comes from (e.g. "the header's n_features_in")."""
+    where = f"{path}: " if path is not None else ""
+    if name not in arrays:
+        raise error(f"{where}missing array {name!r}")
+    array = arrays[name]
+    because = f" ({why})" if why else ""
+    if not isinstance(array, np.ndarray) or array.dtype.kind not in "biuf":
+        kind = f"dtype {array.dtype}" if isinstance(array, np.ndarray) else type(array).__name__
+        raise error(f"{where}array {name!r} is not numeric ({kind})")
+    if array.shape != tuple(shape):
+        raise error(f"{where}array {name!r} has shape {array.shape}, expected {tuple(shape)}{because}")
+    bad = ~np.isfinite(array) | (array <= 0) if positive else ~np.isfinite(array)
+    if bad.any():
+        index = tuple(int(i) for i in np.argwhere(bad)[0])
+        kind = "positive finite values" if positive else "finite values"
+        raise error(f"{where}array {name!r} holds {array[index].item()!r} at index {index}, expected {kind}")
+    return array
 
 
 def with_prefix(prefix: str, arrays: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:

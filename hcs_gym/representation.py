@@ -37,6 +37,11 @@ One implementation, two uses:
   it in Stable-Baselines3's ``state``.
 
 Both gather the same rows and pass them to one assembly function, so they give identical vectors.
+Bounds (:mod:`hcs_gym.limits`): ``n_s``, ``n_c``, ``tau``, ``delay``, the history span
+``history_steps`` and the wait ``target_offset`` are at most one default episode (15,000 steps),
+checked on construction - so also wherever a representation is read from a model file - and the
+arrays of a batch (the offline gather, a buffer for n cars) are refused, with their estimated
+size, when they would take more than half the machine's memory.
 Before enough history exists (steps k < ``history_steps``) both repeat the episode's first
 observation o_0 (the car waiting at the start); training uses only samples whose history lies
 inside the episode.
@@ -63,6 +68,7 @@ from hcs_gym.layout import (
     PREVIEW_Y_SLICE,
     STATE_SLICE,
 )
+from hcs_gym.limits import check_memory, check_steps
 
 OBSERVED_STATE_NAMES = ("v_xi", "v_eta", "theta_dot")
 COMMAND_NAMES = ("delta", "P_f")
@@ -123,6 +129,10 @@ class InputRepresentation:
             check = check_positive_int if low == 1 else check_non_negative_int
             object.__setattr__(self, name, check(getattr(self, name), f"InputRepresentation {name}"))
         road_point_indices(self.n_r)  # checks n_r <= 15
+        for name in ("n_s", "n_c", "tau", "delay"):
+            check_steps(getattr(self, name), f"InputRepresentation {name}")
+        check_steps(self.history_steps, "InputRepresentation history span (max(n_s, n_c) - 1) * tau")
+        check_steps(self.target_offset, "InputRepresentation wait for the target tau + delay - 1")
 
     # -- sizes and timing -------------------------------------------------------------------------
     @property
@@ -206,6 +216,9 @@ class InputRepresentation:
         Row k is the sample at step k; before ``history_steps`` the missing history repeats o_0.
         """
         obs = _check_observations(observations, "observations")
+        # per sample: the gathered history (float64 rows and two int64 index arrays) and two copies of X
+        per_sample = self.n_history * (8 * _ROW.stop + 16) + 16 * self.n_inputs
+        check_memory(obs.shape[0] * per_sample, f"{obs.shape[0]} samples of {self}", "their input vectors")
         steps = np.arange(obs.shape[0])[:, None] - self.tau * np.arange(self.n_history)[None, :]
         history = obs[np.maximum(steps, 0)][:, :, _ROW].astype(np.float64)
         return self._assemble(history, obs)
@@ -253,6 +266,8 @@ class InputRepresentation:
         """An empty buffer for ``n_cars`` cars (every car starts an episode at its first push)."""
         if n_cars < 1:
             raise ValueError(f"n_cars must be >= 1, got {n_cars}")
+        per_car = (self.history_steps + 1) * 8 * _ROW.stop + 8
+        check_memory(int(n_cars) * per_car, f"n_cars={n_cars}", f"the history of {self}")
         rows = np.zeros((n_cars, self.history_steps + 1, _ROW.stop))
         return HistoryBuffer(rows, np.zeros(n_cars, np.int64))
 

@@ -35,9 +35,16 @@ from gymnasium.vector.utils import batch_space
 from hcs_gym.checks import check_positive_int, is_integer
 from hcs_gym.dynamics import N_STATE
 from hcs_gym.env import action_space, observation_space
-from hcs_gym.layout import DEFAULT_LATERAL_PENALTY_MPS, DEFAULT_SPEED_MPS, DEFAULT_TIME_LIMIT_S, END_REASONS
+from hcs_gym.layout import (
+    DEFAULT_LATERAL_PENALTY_MPS,
+    DEFAULT_SPEED_MPS,
+    DEFAULT_TIME_LIMIT_S,
+    END_REASONS,
+    OBS_SIZE,
+)
+from hcs_gym.limits import check_memory
 from hcs_gym.road import Road
-from hcs_gym.simulation import EnvConfig, Simulation, StepOutput
+from hcs_gym.simulation import EnvConfig, Simulation, StepOutput, simulation_bytes
 from hcs_gym.simulation.columns import I_ARC, I_CLIPPED, I_POSE, INFO_KEYS, K_KEY
 
 _END_NAMES = np.array([None, *END_REASONS[1:]], dtype=object)
@@ -78,6 +85,9 @@ class HCSDrivingVectorEnv(VectorEnv):
         self.config = EnvConfig.build(
             road, random_road, speed_mps, action_repeat, time_limit_s, lateral_penalty_mps, vehicle
         )
+        spaces = num_envs * (10 * (OBS_SIZE + 2) + 2)  # batched spaces: float32 low/high, bool masks; flags
+        needed = simulation_bytes(num_envs, self.config) + spaces
+        check_memory(needed, f"num_envs={num_envs}", "the simulation's arrays")
         self.single_observation_space = observation_space()
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)

@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agents.cascade.activations import activate_array, activation_code
+from hcs_gym.checks import check_positive_int
+from hcs_gym.files import check_array
 
 
 def n_weights(n_inputs_with_bias: int, n_hidden: int, n_outputs: int) -> int:
@@ -90,20 +92,25 @@ class CascadeNetwork:
     def from_arrays(
         cls, n_inputs: int, n_outputs: int, activations: list[str], arrays: dict[str, np.ndarray]
     ) -> CascadeNetwork:
-        """The network :meth:`to_arrays` stored; ValueError (KeyError for a missing array) when the
-        arrays or activations do not fit a cascade of ``n_inputs`` inputs and ``n_outputs`` outputs."""
-        sizes = np.asarray(arrays["hidden_sizes"]).astype(np.int64)
-        hidden, output = np.asarray(arrays["hidden_weights"]), np.asarray(arrays["output_weights"])
-        if not np.array_equal(sizes, 1 + n_inputs + np.arange(sizes.shape[0])) or hidden.shape != (
-            int(sizes.sum()),
-        ):
-            raise ValueError("hidden unit weights do not match the cascade layout")
-        if len(activations) != sizes.shape[0]:
-            raise ValueError("one activation per hidden unit expected")
+        """The network :meth:`to_arrays` stored; ValueError (naming the array, the expected and the
+        found shape or the first non-finite value) when the arrays or activations do not fit a
+        cascade of ``n_inputs`` inputs, ``n_outputs`` outputs and one hidden unit per activation."""
+        n_inputs = check_positive_int(n_inputs, "n_features_in")
+        n_outputs = check_positive_int(n_outputs, "n_outputs")
         for name in activations:
             activation_code(name)
-        if output.shape != (n_outputs, 1 + n_inputs + sizes.shape[0]):
-            raise ValueError(f"output weights have shape {output.shape}")
+        n_hidden = len(activations)
+        units = f"one per hidden unit: the header lists {n_hidden} activations"
+        sizes = check_array(arrays, "hidden_sizes", (n_hidden,), why=units).astype(np.int64)
+        layout = 1 + n_inputs + np.arange(n_hidden)
+        if not np.array_equal(sizes, layout):
+            raise ValueError(
+                f"array 'hidden_sizes' is {sizes.tolist()}, expected {layout.tolist()} (each unit sees the "
+                f"bias, the {n_inputs} inputs and every earlier unit)"
+            )
+        hidden = check_array(arrays, "hidden_weights", (int(layout.sum()),), why="the sum of hidden_sizes")
+        shape = (n_outputs, 1 + n_inputs + n_hidden)
+        output = check_array(arrays, "output_weights", shape, why="outputs x (bias, inputs, hidden units)")
         split = np.split(hidden.astype(np.float64), np.cumsum(sizes)[:-1]) if sizes.shape[0] else []
         return cls(n_inputs, n_outputs, list(split), list(activations), output.astype(np.float64))
 

@@ -47,7 +47,8 @@ from agents.cascade.quickprop import QuickpropTrainer
 from agents.cascade.scaling import Standardizer
 from agents.cascade.validation import as_matrix, check_columns, check_same_rows
 from hcs_gym.checks import NotFittedError, check_non_negative_int, check_positive_int, is_integer
-from hcs_gym.files import ModelFileError, read_model_file, write_model_file
+from hcs_gym.files import ModelFileError, check_array, read_model_file, write_model_file
+from hcs_gym.limits import check_memory
 
 Trainer = NDEKFTrainer | QuickpropTrainer
 _TRAINERS: dict[str, type[NDEKFTrainer] | type[QuickpropTrainer]] = {
@@ -76,6 +77,17 @@ def _trainer_from_json(value: str | dict[str, Any]) -> str | Trainer:
     if name not in _TRAINERS:
         raise ValueError(f"unknown trainer {name!r}")
     return _TRAINERS[name](**fields)
+
+
+def _training_bytes(
+    regressor: CascadeRegressor, trainer: Trainer, n_samples: int, n_features: int, n_outputs: int
+) -> int:
+    """About the bytes training takes at the largest network: the feature matrices (twice, while a
+    unit's column is appended) and, for NDEKF, every candidate's covariance matrices (eq. 5)."""
+    m = 2 + n_features + int(regressor.max_hidden_units)  # features per pattern at the largest size, + 1
+    features = 2 * 8 * n_samples * m
+    kalman = 8 * int(regressor.n_candidates) * (1 + n_outputs) * m * m
+    return features + (kalman if isinstance(trainer, NDEKFTrainer) else 0)
 
 
 @dataclass
@@ -206,6 +218,12 @@ class CascadeRegressor:
             check_columns(x_val, x.shape[1], "X_val", "features")
             check_columns(t_val, t.shape[1], "y_val", "outputs")
             validation = (x_val, t_val)
+        n_val = 0 if validation is None else validation[0].shape[0]
+        check_memory(
+            _training_bytes(self, trainer, x.shape[0] + n_val, x.shape[1], t.shape[1]),
+            f"n_candidates={self.n_candidates}, max_hidden_units={self.max_hidden_units}",
+            f"training on {x.shape[0] + n_val} samples of {x.shape[1]} features",
+        )
         threads = numba.get_num_threads()
         if self.n_jobs is not None:
             numba.set_num_threads(max(1, min(int(self.n_jobs), numba.config.NUMBA_NUM_THREADS)))
@@ -351,16 +369,22 @@ class CascadeRegressor:
     @classmethod
     def from_arrays(cls, header: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> CascadeRegressor:
         """The fitted model :meth:`to_arrays` described; KeyError, TypeError or ValueError when the
-        header or the arrays are incomplete or do not fit together."""
+        header or the arrays are incomplete or do not fit together (every array's shape is checked
+        against the header's counts, its values for NaN and infinity, the scales for being > 0)."""
         params = dict(header["params"])
         params["trainer"] = _trainer_from_json(params["trainer"])
         model = cls(**params)
         n_inputs, n_outputs = int(header["n_features_in"]), int(header["n_outputs"])
         activations = [str(name) for name in header["hidden_activations"]]
         network = CascadeNetwork.from_arrays(n_inputs, n_outputs, activations, dict(arrays))
+        scalers = {}
+        for name in _SCALER_ARRAYS:
+            count, why = (n_inputs, "n_features_in") if name.startswith("input") else (n_outputs, "n_outputs")
+            why = f"the header's {why}"
+            scalers[name] = check_array(arrays, name, (count,), why=why, positive="scale" in name)
         model.network_ = network
-        model.input_scaler_ = Standardizer(arrays["input_mean"], arrays["input_scale"])
-        model.output_scaler_ = Standardizer(arrays["output_mean"], arrays["output_scale"])
+        model.input_scaler_ = Standardizer(scalers["input_mean"], scalers["input_scale"])
+        model.output_scaler_ = Standardizer(scalers["output_mean"], scalers["output_scale"])
         model.history_ = header["history"]
         model.n_epochs_ = int(header["n_epochs"])
         model.n_hidden_units_ = network.n_hidden

@@ -38,7 +38,9 @@ after ``patience`` epochs without improvement or at ``max_epochs``. Everything i
 
 Model files are one ``.npz`` read with ``allow_pickle=False`` (:mod:`hcs_gym.files`): a JSON
 header (format ``hcs-gym/bc-agent`` version 1, the representation, the parameters, the layer sizes,
-a training summary) and the network's state_dict tensors and standardisation statistics as arrays.
+a training summary) and the network's state_dict tensors and standardisation statistics as arrays;
+loading checks the representation's bounds (:mod:`hcs_gym.limits`), every array's shape against the
+header (before the network is built) and its values for NaN and infinity.
 """
 
 from __future__ import annotations
@@ -68,7 +70,7 @@ from agents.imitation.demonstrations import (
 )
 from agents.imitation.policy import RepresentationPolicy, check_deadband_setting
 from hcs_gym.checks import NotFittedError, check_positive_int
-from hcs_gym.files import read_model_file, write_model_file
+from hcs_gym.files import check_array, read_model_file, write_model_file
 from hcs_gym.layout import DT_S
 from hcs_gym.representation import InputRepresentation
 
@@ -445,13 +447,16 @@ class BCAgent(RepresentationPolicy):
             representation = InputRepresentation.from_dict(header["representation"])
             agent = cls(representation, **header["params"])
             hidden = tuple(int(n) for n in header["hidden_layers"])
-            network = build_network(representation.n_inputs, hidden, agent.activation)
+            if not hidden or min(hidden) < 1:
+                raise ValueError(f"hidden_layers must be sizes >= 1, got {list(hidden)}")
+            with torch.device("meta"):  # the layer shapes only: nothing is allocated
+                layout = build_network(representation.n_inputs, hidden, agent.activation)
             deadband_rad = float(header.get("steer_deadband_rad", 0.0))  # absent before it existed
         except (KeyError, TypeError, ValueError) as error:
             raise BCModelFileError(f"{path}: damaged BC model header ({error})") from error
         missing = [name for name in _SCALERS if name not in arrays]
         state = {k[len(_NETWORK_PREFIX) :]: v for k, v in arrays.items() if k.startswith(_NETWORK_PREFIX)}
-        expected = {k: tuple(v.shape) for k, v in network.state_dict().items()}
+        expected = {k: tuple(v.shape) for k, v in layout.state_dict().items()}
         found = {k: tuple(v.shape) for k, v in state.items()}
         n_in, n_out = representation.n_inputs, N_OUTPUTS
         scaler_shapes = [arrays[name].shape for name in _SCALERS if name in arrays]
@@ -460,6 +465,10 @@ class BCAgent(RepresentationPolicy):
                 f"{path}: the stored network {found} (scalers {scaler_shapes}, missing {missing}) does not "
                 f"fit its header: {representation.n_inputs} inputs, hidden layers {list(hidden)}, 2 outputs"
             )
+        for name in (*(_NETWORK_PREFIX + k for k in state), *_SCALERS):
+            shape = arrays[name].shape  # checked above; now the values: finite, scales > 0
+            check_array(arrays, name, shape, path, BCModelFileError, positive=name.endswith("_scale"))
+        network = build_network(representation.n_inputs, hidden, agent.activation)
         network.load_state_dict(
             {k: torch.from_numpy(np.asarray(v, dtype=np.float64)) for k, v in state.items()}
         )

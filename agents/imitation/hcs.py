@@ -39,7 +39,9 @@ never visited. Two remedies, usable together:
 Model files (:mod:`hcs_gym.files`, format ``hcs-gym/hcs-agent`` version 2): the JSON header holds the
 representation, the regressor's parameters, the steering deadband, a training summary and, under
 ``cascade``, the cascade network's own header fields; the network's arrays are stored under the
-prefix ``cascade/`` (:meth:`agents.cascade.CascadeRegressor.to_arrays`).
+prefix ``cascade/`` (:meth:`agents.cascade.CascadeRegressor.to_arrays`). Loading checks the
+representation's bounds (:mod:`hcs_gym.limits`) and every array's shape against the header and its
+values for NaN and infinity before the agent is built.
 """
 
 from __future__ import annotations
@@ -224,7 +226,8 @@ class HCSAgent(RepresentationPolicy):
         try:
             regressor = CascadeRegressor.from_arrays(cascade_header, under_prefix(CASCADE, arrays))
         except (KeyError, TypeError, ValueError) as error:
-            raise HCSModelFileError(f"{path}: damaged network inside the HCS model ({error!r})") from error
+            where = f"{path}: damaged network inside the HCS model (its arrays {CASCADE}/*)"
+            raise HCSModelFileError(f"{where}: {error!r}") from error
         if regressor.n_features_in_ != representation.n_inputs or regressor.n_outputs_ != 2:
             raise HCSModelFileError(
                 f"{path}: the network has {regressor.n_features_in_} inputs and {regressor.n_outputs_} "

@@ -5,6 +5,9 @@ A road is a start pose (x_m, y_m, psi_rad) and a list of segments ``(length_m, c
 median, from 0 at the start to ``length_m`` at the end. Before the start and past the end the median
 continues straight along the first / final heading (so preview points past the road's end lie on that
 straight). Its segment table (:mod:`hcs_gym.road.table`) is what the compiled kernels read.
+
+Bounds (:mod:`hcs_gym.limits`), checked before the table is allocated: at most 100 km long, at most
+100,000 segments and 200,002 table rows.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from hcs_gym.layout import N_PREVIEW
+from hcs_gym.limits import MAX_ROAD_SEGMENTS, check_count, check_length_m, check_memory
 from hcs_gym.road.projection import evaluate_rows, nearest_rows, preview_into, project_many
 from hcs_gym.road.table import N_TABLE_COLUMNS, T_KAPPA, T_S0, build_table, table_rows
 
@@ -59,6 +63,8 @@ class Road:
             raise ValueError(
                 f"road segment lengths must be finite and > 0, got {lengths[~(lengths > 0)][:3]}"
             )
+        check_count(lengths.size, "a road's number of segments", MAX_ROAD_SEGMENTS)
+        check_length_m(float(lengths.sum()), "road length (the sum of its segment lengths)")
         if not np.isfinite(kappas).all():
             raise ValueError("road segment curvatures must be finite")
         width = float(width_m)
@@ -186,6 +192,8 @@ class Road:
         """(M, 2) world points of the median from start to end, ``spacing_m`` apart (end included)."""
         if not (math.isfinite(spacing_m) and spacing_m > 0.0):
             raise ValueError(f"median_xy spacing_m must be > 0, got {spacing_m!r}")
+        points = self._length / spacing_m + 2  # each point: s, its row, a 3-vector of output and a copy
+        check_memory(points * 8 * 8, f"median_xy spacing_m={spacing_m!r}", f"the points of {self!r}")
         s = np.arange(0.0, self._length, spacing_m)
         return self.point_at(np.append(s, self._length))
 

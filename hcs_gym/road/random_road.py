@@ -11,6 +11,7 @@ import numpy as np
 
 from hcs_gym.checks import check_seed
 from hcs_gym.layout import PREVIEW_HORIZON_M
+from hcs_gym.limits import MAX_ROAD_LENGTH_M, MAX_TABLE_ROWS, check_count, check_length_m
 from hcs_gym.road.geometry import Road
 from hcs_gym.road.random_rows import generate_random_rows
 from hcs_gym.road.table import N_TABLE_COLUMNS, T_KAPPA, T_LENGTH
@@ -25,6 +26,8 @@ class RandomRoadConfig:
 
     Radii 50-400 m (at mu = 1 a 50 m bend takes about 18 m/s at 0.7 g), bends of 15-90 degrees,
     straights of 20-250 m after a 50 m lead-in, 8 m wide (|lateral offset| <= 4 m stays on the road).
+    Length, radii, straights and lead-in are at most 100 km (:data:`hcs_gym.limits.MAX_ROAD_LENGTH_M`),
+    so with bends and straights of at least 5 m a road has at most 40,006 table rows.
     """
 
     length_m: float = 2000.0
@@ -46,15 +49,17 @@ class RandomRoadConfig:
 
         if not (math.isfinite(self.length_m) and self.length_m >= PREVIEW_HORIZON_M):
             raise ValueError(f"random road length_m must be >= {PREVIEW_HORIZON_M} m, got {self.length_m!r}")
+        check_length_m(self.length_m, "random road length_m")
         if not (math.isfinite(self.width_m) and self.width_m > 0.0):
             raise ValueError(f"random road width_m must be positive, got {self.width_m!r}")
-        radii = check_range("radius_range_m", self.radius_range_m, 0.0, 1e6)
+        radii = check_range("radius_range_m", self.radius_range_m, 0.0, MAX_ROAD_LENGTH_M)
         if radii[0] <= 0.5 * self.width_m:
             raise ValueError(f"random road radii must exceed half the width, got {self.radius_range_m!r}")
         angles = check_range("turn_angle_range_rad", self.turn_angle_range_rad, 1e-6, 0.5 * math.pi)
-        straights = check_range("straight_range_m", self.straight_range_m, 0.0, 1e6)
+        straights = check_range("straight_range_m", self.straight_range_m, 0.0, MAX_ROAD_LENGTH_M)
         if not (math.isfinite(self.lead_in_m) and self.lead_in_m >= 0.0):
             raise ValueError(f"random road lead_in_m must be >= 0, got {self.lead_in_m!r}")
+        check_length_m(self.lead_in_m, "random road lead_in_m")
         if radii[0] * angles[0] + straights[0] < MIN_BEND_AND_STRAIGHT_M:
             raise ValueError(
                 "random road bends and straights too short: min radius x min turn angle + min straight must "
@@ -63,6 +68,7 @@ class RandomRoadConfig:
         object.__setattr__(self, "radius_range_m", radii)
         object.__setattr__(self, "turn_angle_range_rad", angles)
         object.__setattr__(self, "straight_range_m", straights)
+        check_count(self.max_table_rows, "random road table rows", MAX_TABLE_ROWS)  # holds by the bounds
         g = np.array(
             [self.length_m, self.width_m, *radii, *angles, *straights, self.lead_in_m], dtype=np.float64
         )

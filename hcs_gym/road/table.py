@@ -17,6 +17,7 @@ import numpy as np
 
 from hcs_gym.kernel_cache import sources_fingerprint
 from hcs_gym.layout import PREVIEW_SPACING_M
+from hcs_gym.limits import MAX_TABLE_ROWS, check_count
 
 LEAD_LENGTH_M = 1.0e3
 """Virtual straight before the start, m (cars that roll back past s = 0 stay on the table)."""
@@ -118,7 +119,10 @@ build_table = _compile(sources_fingerprint(__name__))
 
 
 def table_rows(lengths: np.ndarray, kappas: np.ndarray) -> int:
-    """Rows :func:`build_table` writes for these segments."""
+    """Rows :func:`build_table` writes for these segments; ValueError beyond
+    :data:`hcs_gym.limits.MAX_TABLE_ROWS` (counted in float64, so no count overflows)."""
     sweeps = np.abs(kappas) * lengths / MAX_PIECE_SWEEP_RAD - 1e-9
-    pieces = np.where(kappas == 0.0, 1, np.maximum(1, np.ceil(sweeps))).astype(np.int64)
-    return int(pieces.sum()) + 2
+    pieces = float(np.where(kappas == 0.0, 1.0, np.maximum(1.0, np.ceil(sweeps))).sum())
+    what = "a road's segment-table rows (one per straight, one per 90 degrees of arc)"
+    check_count(pieces + 2, what, MAX_TABLE_ROWS)
+    return int(pieces) + 2

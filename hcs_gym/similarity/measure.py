@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from hcs_gym.checks import NotFittedError
-from hcs_gym.files import ModelFileError, read_model_file, write_model_file
+from hcs_gym.files import ModelFileError, check_array, read_model_file, write_model_file
 from hcs_gym.similarity.hmm import (
     DEFAULT_MAX_ITER,
     DEFAULT_RESTARTS,
@@ -51,6 +51,21 @@ _ARRAYS = (
     "reference_symbols",
     "reference_lengths",
 )
+
+
+def _check_stored_arrays(header: Mapping[str, Any], arrays: Mapping[str, np.ndarray], n_states: int) -> None:
+    """ValueError naming the array whose shape does not fit the saved header (codebook of
+    ``codebook_size`` codewords of d * (frame / 2 + 1) features, one scale per channel, HMMs of
+    ``n_states`` states over the codebook's symbols) or that holds NaN or infinity."""
+    channels, frame, codebook = len(header["transforms"]), int(header["frame"]), int(header["codebook_size"])
+    features = channels * (frame // 2 + 1)
+    check_array(arrays, "scale", (channels,), why="one per channel of the header's transforms", positive=True)
+    check_array(arrays, "codewords", (codebook, features), why="codebook_size x channels x (frame / 2 + 1)")
+    check_array(arrays, "startprob", (n_states,), why="the header's n_states")
+    check_array(arrays, "transmat", (n_states, n_states), why="n_states x n_states")
+    check_array(arrays, "emissionprob", (n_states, codebook), why="n_states x codebook_size")
+    for name in ("reference_symbols", "reference_lengths"):
+        check_array(arrays, name, (arrays[name].size,), why="a vector")
 
 
 def sigma_from_log_likelihoods(per_symbol: np.ndarray) -> np.ndarray:
@@ -322,8 +337,10 @@ class StochasticSimilarity:
     @classmethod
     def from_arrays(cls, header: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> StochasticSimilarity:
         """The fitted object :meth:`to_arrays` described; KeyError, TypeError or ValueError when the
-        header or the arrays are incomplete or inconsistent."""
+        header or the arrays are incomplete or inconsistent (every array's shape is checked against
+        the header, its values for NaN and infinity)."""
         settings = HMMSettings(**header["settings"])
+        _check_stored_arrays(header, arrays, settings.n_states)
         similarity = cls(
             frame=header["frame"],
             codebook_size=header["codebook_size"],

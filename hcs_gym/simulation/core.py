@@ -74,6 +74,21 @@ def new_step_output(n_cars: int) -> StepOutput:
     )
 
 
+def simulation_bytes(n_cars: int, config: EnvConfig) -> int:
+    """About the bytes a :class:`Simulation` of ``n_cars`` cars allocates: per car its float and int
+    rows, its private table rows (``config.random_road.max_table_rows``), two step outputs (the last
+    and a fresh one), the flags and speeds of a reset; plus the table of ``config.road``."""
+    step_output = 4 * OBS_SIZE + 8 + 2 + 8 * N_INFO
+    per_car = (
+        8 * (N_CAR_FLOATS + N_CAR_INTS + config.random_road.max_table_rows * N_TABLE_COLUMNS)
+        + 2 * step_output
+        + 8 * 3  # the custom road and reset seed of each car, a reset's start speed
+        + 2  # autoreset and reset-mode flags
+    )
+    shared = 0 if config.road is None else config.road.table.nbytes
+    return int(n_cars) * per_car + shared
+
+
 class Simulation:
     """N cars, their roads and the compiled kernels; the envs are thin shells around this.
 
