@@ -28,6 +28,10 @@ HCS_CANDIDATE_POOLS = ("variable", "sinusoidal", "sigmoidal")
 """The cascade network's candidate pools (agents.cascade.activations.CANDIDATE_POOLS)."""
 BC_ACTIVATIONS = ("tanh", "relu")
 """The behaviour-cloning MLP's activations (agents.imitation.bc.ACTIVATIONS)."""
+DRIVE_KEYS_HELP = "Space pause · Esc end"
+"""The press keys of the drive window (hcs_gym.recording.keymap.key_help(DRIVE_ACTIONS))."""
+VIEWER_KEYS_HELP = "Space pause · N next episode · Esc end"
+"""The keys of the replay and rollout windows (hcs_gym.recording.keymap.key_help(VIEWER_ACTIONS))."""
 DEFAULT_RECORDINGS_DIR = Path("recordings")
 """Where hcs-gym record and drive write a dataset without --out."""
 DEFAULT_ROAD_LENGTH_M = 2000.0

@@ -5,7 +5,13 @@ from __future__ import annotations
 import argparse
 import re
 
-from agents.commands._options import add_dataset_arguments, check_episode_arguments, output_path, write_mode
+from agents.commands._options import (
+    DRIVE_KEYS_HELP,
+    add_dataset_arguments,
+    check_episode_arguments,
+    output_path,
+    write_mode,
+)
 from agents.commands._outputs import check_dataset_dir, removed_if_left_empty
 
 HELP = "drive HCSDriving-v0 yourself (keyboard or gamepad, real time) and record it as a Minari dataset"
@@ -21,9 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="auto: a gamepad when one is connected, else the keyboard",
     )
     parser.epilog = (
-        "Arrows or WASD steer and work the pedals (gas up to +4000 N, brake down to -8000 N); "
-        "Space pauses; Esc ends the session. Gamepad: left stick steers (x) and works the "
-        "pedals (y, up = gas)."
+        "Arrows or WASD steer and work the pedals (gas up to +4000 N, brake down to -8000 N). "
+        f"Keys: {DRIVE_KEYS_HELP}; closing the window or Ctrl-C ends the session too, and the episode "
+        "in progress is saved. Gamepad: left stick steers (x) and works the pedals (y, up = gas)."
     )
 
 

@@ -3,7 +3,15 @@
 from __future__ import annotations
 
 import argparse
+from contextlib import nullcontext
+from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+from agents.commands._options import VIEWER_KEYS_HELP
+
+if TYPE_CHECKING:
+    from hcs_gym.recording.replayer import ReplayReport
 
 HELP = "replay a recording's commands open loop on its rebuilt roads; report the largest state difference"
 
@@ -19,15 +27,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="replay only episode K, repeatable (default: all)",
     )
     parser.add_argument("--render", action="store_true", help="show the replay in the window, in real time")
+    parser.epilog = (
+        f"Keys in the window: {VIEWER_KEYS_HELP}; closing the window or Ctrl-C ends too, and the episodes "
+        "replayed so far are reported."
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    from hcs_gym.recording import replay
+    from hcs_gym.recording import load
 
     try:
-        reports = replay(args.path, args.episode, render=args.render)
+        episodes = load(args.path, args.episode)
     except IndexError as error:  # an --episode the dataset does not hold: a bad argument
         raise ValueError(str(error)) from error
+    if not episodes:
+        raise ValueError(f"{args.path} has no episodes")
+    from hcs_gym.recording.replayer import replay_episode
+    from hcs_gym.render.window import Window
+
+    reports: list[ReplayReport] = []
+    window = Window() if args.render else None
+    with window or nullcontext():
+        for number, episode in enumerate(episodes, start=1):
+            title = f"REPLAY  {episode.metadata.driver}  episode {episode.index}  ({number}/{len(episodes)})"
+            watch = None if window is None else partial(window.follow, lines=[title])
+            reports.append(replay_episode(episode, on_step=watch))
+    stopped = None if window is None else window.stopped
     print(
         f"{'episode':>7}  {'driver':<12} {'steps':>6}  {'end':<13} {'max|Δstate|':>11} "
         f"{'max|Δobs|':>10} {'max|Δpose|':>10}"
@@ -37,6 +62,9 @@ def run(args: argparse.Namespace) -> int:
             f"{r.index:>7}  {r.driver:<12} {r.n_steps:>6}  {r.end_reason or '-':<13} "
             f"{r.max_state_diff:>11.3g} {r.max_observation_diff:>10.3g} {r.max_pose_diff:>10.3g}"
         )
+    if stopped is not None:
+        print(f"stopped ({stopped}) after {len(reports)} of {len(episodes)} episode(s)")
     exact = all(r.exact for r in reports)
-    print("replay is exact (every difference is 0)" if exact else "replay DIFFERS from the recording")
+    if reports:
+        print("replay is exact (every difference is 0)" if exact else "replay DIFFERS from the recording")
     return 0 if exact else 1

@@ -9,6 +9,7 @@
 * :mod:`~hcs_gym.recording.perturbation` — seeded command perturbations (:class:`Perturbation`).
 * :mod:`~hcs_gym.recording.replayer` — open-loop :func:`replay` with the largest differences.
 * :mod:`~hcs_gym.recording.keyboard` — keyboard/gamepad → command, as pure functions.
+* :mod:`~hcs_gym.recording.keymap` — the one key map of every window (drive, replay, rollout).
 * :mod:`~hcs_gym.recording.session` — a person driving in the window (``hcs-gym drive``).
 
 Plain Minari reads every dataset written here: ``minari.MinariDataset("PATH/data")``, or

@@ -11,17 +11,19 @@ Gamepad (pygame-ce joystick): one stick's horizontal axis steers (left = +delta)
 (up = gas, down = brake) sets P_f proportionally, both with a dead zone. Analog axes already give a
 person rate-limited hands, so no ramp is added.
 
-Events are read from pygame's queue by :class:`InputTracker` (which keeps its own set of held keys,
-so posted events drive it exactly like real ones: ``pygame.key.get_pressed`` would ignore posted
-events). Space toggles pause, Esc or closing the window ends the session.
+Events are read from pygame's queue by :class:`InputTracker` through the key map every hcs-gym window
+shares (:mod:`hcs_gym.recording.keymap`, which keeps its own set of held keys, so posted events drive it
+exactly like real ones). Space toggles pause, Esc or closing the window ends the session.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+
+from hcs_gym.recording.keymap import DRIVE_ACTIONS, Action, KeyInput
 
 
 @dataclass(frozen=True)
@@ -135,45 +137,14 @@ def gamepad_command(
 
 
 @dataclass
-class InputTracker:
-    """The state of the person's input, updated from pygame's event queue by :meth:`poll`."""
+class InputTracker(KeyInput):
+    """The person's input, read by :meth:`poll` through the windows' one key map (driving keys too)."""
 
-    held: set[str] = field(default_factory=set)
-    paused: bool = False
-    quit_requested: bool = False
-
-    def poll(self) -> None:
-        """Consume every pending pygame event (call once per frame)."""
-        import pygame
-
-        key_names = {
-            pygame.K_LEFT: "left",
-            pygame.K_a: "left",
-            pygame.K_RIGHT: "right",
-            pygame.K_d: "right",
-            pygame.K_UP: "gas",
-            pygame.K_w: "gas",
-            pygame.K_DOWN: "brake",
-            pygame.K_s: "brake",
-        }
-        for event in pygame.event.get():
-            if event.type == pygame.QUIT:
-                self.quit_requested = True
-            elif event.type == pygame.WINDOWFOCUSLOST:
-                self.held.clear()  # key-up events are lost while another window has the focus
-            elif event.type == pygame.KEYDOWN:
-                if event.key == pygame.K_ESCAPE:
-                    self.quit_requested = True
-                elif event.key == pygame.K_SPACE:
-                    self.paused = not self.paused
-                elif event.key in key_names:
-                    self.held.add(key_names[event.key])
-            elif event.type == pygame.KEYUP and event.key in key_names:
-                self.held.discard(key_names[event.key])
+    actions: tuple[Action, ...] = DRIVE_ACTIONS
 
     def controls(self) -> ControlKeys:
         """The driving keys held now."""
-        return ControlKeys(**{name: name in self.held for name in ("left", "right", "gas", "brake")})
+        return ControlKeys(**{name: Action(name) in self.held for name in ("left", "right", "gas", "brake")})
 
 
 class HumanDriver:

@@ -36,6 +36,8 @@ from hcs_gym.recording.schema import EpisodeMetadata, to_jsonable
 from hcs_gym.recording.storage import DatasetWriter, EpisodeArrays, WriteMode
 
 _END_REASON = "end_reason"
+StepWatcher = Callable[[gym.Env, dict[str, Any], "np.ndarray | None"], None]
+"""``on_step(env, info, command)``: called after a reset (``command`` None) and after every step."""
 
 
 def _timestamp() -> str:
@@ -162,6 +164,16 @@ class EpisodeRun:
             self.end_reason = str(info.get(_END_REASON, "terminated" if terminated else "truncated"))
         return self.done
 
+    def play(self, on_step: StepWatcher | None = None) -> None:
+        """Step to the episode's end; ``on_step(env, info, command)`` sees the reset (if no step was
+        taken yet, ``command`` None) and every step."""
+        if on_step is not None and self.n_steps == 0:
+            on_step(self.env, self.infos[-1], None)
+        while not self.done:
+            self.step()
+            if on_step is not None:
+                on_step(self.env, self.infos[-1], self.actions[-1])
+
     def arrays(self, truncate_unfinished: bool = False) -> EpisodeArrays:
         """The episode so far; ``truncate_unfinished`` flags an unfinished one truncated at its last step."""
         truncations = np.array(self.truncations, dtype=bool)
@@ -244,11 +256,13 @@ def record(
     env_kwargs: Mapping[str, Any] | None = None,
     progress: bool = True,
     on_commit: Callable[[int, EpisodeRun], None] | None = None,
+    on_step: StepWatcher | None = None,
 ) -> Path:
     """Record ``n_episodes`` of ``policy`` on random roads ``road_seed``, ``road_seed + 1``, … into ``out``.
 
     Each episode is committed when it ends; an interruption (Ctrl-C, a kill) loses at most the
-    episode being driven. ``on_commit(index, run)`` is called after each commit.
+    episode being driven. ``on_commit(index, run)`` is called after each commit; ``on_step(env, info,
+    command)`` after each reset (``command`` None) and each step (a window showing the drive).
     """
     from tqdm.auto import tqdm
 
@@ -271,8 +285,7 @@ def record(
                     perturbation=perturbation,
                     perturbation_key=writer.n_episodes,  # the episode's index: a new sequence each
                 )
-                while not run.step():
-                    pass
+                run.play(on_step)
                 index = commit(writer, run, driver)
                 bar.set_postfix(end=run.end_reason, steps=run.n_steps)
                 bar.update()

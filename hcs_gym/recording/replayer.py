@@ -19,6 +19,7 @@ import numpy as np
 import hcs_gym  # noqa: F401  (registers HCSDriving-v0)
 from hcs_gym.layout import STATE_SLICE
 from hcs_gym.recording.loader import Episode, load
+from hcs_gym.recording.recorder import StepWatcher
 from hcs_gym.recording.schema import check_env_spec
 
 
@@ -50,9 +51,12 @@ def _max_abs_diff(replayed: np.ndarray, recorded: np.ndarray) -> float:
     return float("inf") if np.isnan(diff).any() else float(diff.max(initial=0.0))
 
 
-def replay_episode(episode: Episode, render: bool = False) -> ReplayReport:
+def replay_episode(
+    episode: Episode, render: bool = False, on_step: StepWatcher | None = None
+) -> ReplayReport:
     """Rebuild the env and road of ``episode``, apply its commands, compare (``render``: in a window).
 
+    ``on_step(env, info, command)`` is called after the reset (``command`` None) and after each step.
     ValueError naming the episode's file if its env is not hcs-gym's or it was imported from a log."""
     meta = episode.metadata
     check_env_spec(meta, str(episode.source))
@@ -62,10 +66,14 @@ def replay_episode(episode: Episode, render: bool = False) -> ReplayReport:
             seed=meta.reset_seed, options={"road": meta.road_spec, **meta.reset_options}
         )
         observations, poses = [observation], [info["pose"]]
+        if on_step is not None:
+            on_step(env, info, None)
         for command in episode.commands:
             observation, _, _, _, info = env.step(command)
             observations.append(observation)
             poses.append(info["pose"])
+            if on_step is not None:
+                on_step(env, info, command)
     finally:
         env.close()
     replayed = np.array(observations)

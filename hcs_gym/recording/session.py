@@ -2,26 +2,30 @@
 
 The frame is :class:`hcs_gym.render.Renderer`'s driver's perspective view, HUD and map — the view of
 ``render_mode="human"`` — drawn by the session itself because it adds HUD lines the env's own
-``render()`` does not take: a red "● REC" with the dataset's name, the elapsed time and the episode
-count (the Renderer's HUD shows speed, steering and the gas/brake bar). In ``"human"`` mode the
-Renderer holds 50 frames per second, one env step per frame, so the drive runs in real time.
+``render()`` does not take: "● REC" with the driver's name and the episode count, the elapsed time,
+the distance along the road and the key help (the Renderer's HUD shows speed, steering and the
+gas/brake bar), through a :class:`~hcs_gym.render.window.Window`. In ``"human"`` mode the Renderer
+holds 50 frames per second, one env step per frame, so the drive runs in real time.
 
 Each episode is committed the moment it ends. Esc, closing the window or Ctrl-C ends the session and
 saves the episode in progress as well (flagged truncated at its last step, ``end_reason``
-``"session_ended"``): a person's drive cannot be regenerated. Space pauses (the frame stays, time
-stops).
+``"session_ended"``): a person's drive cannot be regenerated. So does a display that goes away
+under the window (``pygame.error``, raised again as :class:`~hcs_gym.render.window.WindowLostError` once
+the episode is saved); only an X IO error on which Xlib ends the process itself cannot be caught.
+Space pauses (the frame stays, time stops). The keys are the windows' one key map
+(:mod:`hcs_gym.recording.keymap`).
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import gymnasium as gym
-import numpy as np
+import pygame
 
 import hcs_gym
 from hcs_gym.layout import DT_S
@@ -29,6 +33,8 @@ from hcs_gym.recording.keyboard import DEFAULT_RAMP_RATES, HumanDriver, InputTra
 from hcs_gym.recording.recorder import DriverInfo, EpisodeRun, commit, open_dataset, random_road_options
 from hcs_gym.recording.schema import SESSION_ENDED
 from hcs_gym.recording.storage import WriteMode
+from hcs_gym.render import Renderer
+from hcs_gym.render.window import Window, WindowClosedError, WindowLostError
 
 InputMode = Literal["auto", "keyboard", "gamepad"]
 
@@ -43,8 +49,6 @@ class SessionResult:
 
 
 def _joystick(input_mode: InputMode) -> Any | None:
-    import pygame
-
     if input_mode not in ("auto", "keyboard", "gamepad"):
         raise ValueError(f"input must be 'auto', 'keyboard' or 'gamepad', got {input_mode!r}")
     if input_mode == "keyboard":
@@ -57,36 +61,16 @@ def _joystick(input_mode: InputMode) -> Any | None:
     return pygame.joystick.Joystick(0)
 
 
-def _hud_lines(
-    name: str, run: EpisodeRun, step_s: float, episode: int, n_episodes: int, paused: bool
-) -> list[str]:
-    info = run.infos[-1]
-    return [
-        f"● REC {name}  episode {episode + 1}/{n_episodes}",
-        f"{info['speed_mps'] * 3.6:5.0f} km/h   t {run.n_steps * step_s:6.1f} s",
-        f"{info['arc_length_m']:6.0f} / {info['road_length_m']:.0f} m",
-        "PAUSED — Space resumes, Esc ends" if paused else "Space pause · Esc end",
-    ]
+def _drive_episode(run: EpisodeRun, window: Window, title: str) -> bool:
+    """Play ``run`` one frame per step until it ends (False) or the person ends the session (True).
 
-
-def _drive_episode(
-    run: EpisodeRun, tracker: InputTracker, renderer: Any, hud: Callable[[bool], list[str]]
-) -> bool:
-    """Play ``run`` one frame per step until it ends (False) or the person ends the session (True)."""
+    :class:`~hcs_gym.render.window.WindowLostError` (the display went away) propagates.
+    """
     try:
-        while True:
-            tracker.poll()
-            if tracker.quit_requested:
-                return True
-            if not tracker.paused and run.step():
-                return False
-            command = run.actions[-1] if run.actions else np.zeros(2)
-            info = run.infos[-1]
-            renderer.draw(
-                info["pose"], info["speed_mps"], float(command[0]), float(command[1]), hud(tracker.paused)
-            )
-    except KeyboardInterrupt:
+        run.play(lambda env, info, command: window.follow(env, info, command, [title]))
+    except (WindowClosedError, KeyboardInterrupt):
         return True
+    return False
 
 
 def drive_session(
@@ -107,10 +91,6 @@ def drive_session(
     ``render_mode="rgb_array"`` draws off screen without pacing (tests post key events instead of
     pressing keys).
     """
-    import pygame
-
-    from hcs_gym.render import Renderer
-
     if n_episodes < 1:
         raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
     pygame.display.init()  # the event queue, in either render mode
@@ -120,7 +100,7 @@ def drive_session(
     step_s = DT_S * env.unwrapped.config.action_repeat
     human = HumanDriver(env.action_space.low, env.action_space.high, step_s, tracker, rates, joystick)
     driver = DriverInfo(driver_name, "human", human.params)
-    renderer = Renderer(render_mode)
+    window = Window(Renderer(render_mode), tracker)
     result = SessionResult(Path(out))
     try:
         with open_dataset(out, env, mode, description=f"{driver_name} driving HCSDriving-v0") as writer:
@@ -131,24 +111,25 @@ def drive_session(
                     random_road_options(road_seed + episode, road_length_m),
                     reset_seed=road_seed + episode,
                 )
-                road = env.unwrapped.road
-                renderer.set_road(road.median_xy(), road.width_m)
-                ended_early = _drive_episode(
-                    run,
-                    tracker,
-                    renderer,
-                    lambda paused, run=run, episode=episode: _hud_lines(
-                        driver_name, run, step_s, episode, n_episodes, paused
-                    ),
-                )
+                lost: WindowLostError | None = None
+                try:
+                    ended_early = _drive_episode(
+                        run, window, f"● REC {driver_name}  episode {episode + 1}/{n_episodes}"
+                    )
+                except WindowLostError as error:
+                    ended_early, lost = True, error
                 if ended_early:
                     if run.n_steps:
                         result.episodes.append(commit(writer, run, driver, end_reason=SESSION_ENDED))
                         result.end_reasons.append(SESSION_ENDED)
+                    if lost is not None:
+                        raise WindowLostError(
+                            f"{lost}; {len(result.episodes)} episode(s) of this session saved in {out}"
+                        ) from lost
                     break
                 result.episodes.append(commit(writer, run, driver))
                 result.end_reasons.append(str(run.end_reason))
     finally:
-        renderer.close()
+        window.close()
         env.close()
     return result
