@@ -16,6 +16,7 @@ COMMANDS = (
     "compare",
     "demo",
     "drive",
+    "import-log",
     "record",
     "replay",
     "rollout",

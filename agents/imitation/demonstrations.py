@@ -21,8 +21,9 @@ EpisodeSource = EpisodeLike | str | os.PathLike[str]
 
 
 def load_episodes(sources: EpisodeSource | Iterable[EpisodeSource]) -> list[EpisodeLike]:
-    """Episodes from dataset paths (``hcs_gym.recording.load``) and/or episode objects."""
-    from hcs_gym.recording import load
+    """Episodes from dataset paths (``hcs_gym.recording.load``) and/or episode objects; ValueError
+    naming an episode imported from another simulator's log (it has no states to learn from)."""
+    from hcs_gym.recording import load, require_env_recording
 
     if isinstance(sources, str | os.PathLike) or hasattr(sources, "observations"):
         sources = [sources]  # type: ignore[list-item]
@@ -34,6 +35,8 @@ def load_episodes(sources: EpisodeSource | Iterable[EpisodeSource]) -> list[Epis
             episodes.append(source)
         else:
             raise ValueError(f"expected a dataset path or an episode, got {type(source).__name__}")
+    for episode in episodes:
+        require_env_recording(episode)  # an imported log has commands only
     if not episodes:
         raise ValueError("no episodes to train on")
     return episodes

@@ -10,6 +10,8 @@
 * :mod:`~hcs_gym.recording.replayer` — open-loop :func:`replay` with the largest differences.
 * :mod:`~hcs_gym.recording.keyboard` — keyboard/gamepad → command, as pure functions.
 * :mod:`~hcs_gym.recording.session` — a person driving in the window (``hcs-gym drive``).
+* :mod:`~hcs_gym.recording.log_import` — :func:`import_log`: another simulator's log as a
+  commands-only dataset (``hcs-gym import-log``).
 
 Plain Minari reads every dataset written here: ``minari.MinariDataset("PATH/data")``, or
 ``minari.load_dataset("NAME-v0")`` with ``MINARI_DATASETS_PATH`` set to the directory holding
@@ -28,6 +30,9 @@ _EXPORTS = {
     "DatasetWriter": "storage",
     "DriverInfo": "recorder",
     "Episode": "loader",
+    "ImportedLog": "log_import",
+    "LogColumns": "log_import",
+    "LogUnits": "log_import",
     "EpisodeMetadata": "schema",
     "EpisodeRun": "recorder",
     "EpisodeStatus": "loader",
@@ -35,10 +40,12 @@ _EXPORTS = {
     "ReplayReport": "replayer",
     "check_dataset": "loader",
     "check_env_spec": "schema",
+    "import_log": "log_import",
     "load": "loader",
     "record": "recorder",
     "replay": "replayer",
     "replay_episode": "replayer",
+    "require_env_recording": "loader",
 }
 __all__ = sorted(_EXPORTS)
 

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+import hcs_gym
 from hcs_gym.layout import COMMAND_SLICE, STATE_SLICE
 from hcs_gym.recording.manifest import (
     EPISODE_METADATA_ATTR,
@@ -38,19 +39,22 @@ class Episode:
     """One episode of T steps. Arrays are read-only views of what is on disk.
 
     ``states`` (T, 3) x_0..x_{T-1} = (v_xi m/s, v_eta m/s, theta_dot rad/s); ``commands`` (T, 2)
-    u_0..u_{T-1} = (delta rad, P_f N), u_k applied at x_k; ``observations`` (T + 1, 35) o_0..o_T;
-    ``poses`` (T + 1, 3) world (x_m, y_m, psi_rad), ``None`` for an imported log that has none
-    (a channel a dataset lacks is absent, never NaN-filled); ``intended_commands`` (T, 2) the driver's own
-    commands when perturbations were injected into the applied ones, else ``None``; ``rewards``
-    (T,); ``infos`` every per-step info key, (T + 1, ...) with the reset's info first.
+    u_0..u_{T-1} = (delta rad, P_f N), u_k applied at x_k and held for :attr:`sample_period_s`;
+    ``observations`` (T + 1, 35) o_0..o_T; ``poses`` (T + 1, 3) world (x_m, y_m, psi_rad);
+    ``intended_commands`` (T, 2) the driver's own commands when perturbations were injected into the
+    applied ones, else ``None``; ``rewards`` (T,); ``infos`` every per-step info key, (T + 1, ...) with
+    the reset's info first. An episode imported from another simulator's log (``metadata.imported``)
+    holds commands only: ``states``, ``observations``, ``poses`` and ``rewards`` are ``None`` (a
+    channel a dataset lacks is absent, never NaN-filled) and ``infos`` holds what the log had
+    (``speed_mps``, ``log_row``; :mod:`hcs_gym.recording.log_import`).
     """
 
-    states: np.ndarray
+    states: np.ndarray | None
     commands: np.ndarray
-    observations: np.ndarray
+    observations: np.ndarray | None
     poses: np.ndarray | None
     intended_commands: np.ndarray | None
-    rewards: np.ndarray
+    rewards: np.ndarray | None
     infos: Mapping[str, np.ndarray]
     metadata: EpisodeMetadata
     source: Path
@@ -62,9 +66,30 @@ class Episode:
         return len(self.commands)
 
     @property
+    def sample_period_s(self) -> float:
+        """The time between consecutive commands, s: ``metadata.dt_s`` (an env recording's step,
+        ``DT_S`` = 0.02 s times its ``action_repeat``; an imported log's resampling period)."""
+        return float(self.metadata.dt_s)
+
+    @property
     def trajectory(self) -> np.ndarray:
-        """``np.column_stack([states, commands])``, (T, 5): what similarity and fitting consume."""
+        """``np.column_stack([states, commands])``, (T, 5): what similarity and fitting consume
+        (ValueError for an imported episode, which has no states)."""
+        require_env_recording(self)
         return np.column_stack([self.states, self.commands])
+
+
+def require_env_recording(episode: Any) -> None:
+    """ValueError naming the episode (its file and index) if it was imported from another simulator's
+    log: it holds commands only (no states, observations, road or env), so it cannot be replayed,
+    trained on or driven from. Episode-like objects without metadata pass."""
+    metadata = getattr(episode, "metadata", None)
+    if metadata is not None and getattr(metadata, "imported", False):
+        name = f"{getattr(episode, 'source', 'an episode')} episode {getattr(episode, 'index', '?')}"
+        raise ValueError(
+            f"{name} was imported from a log ({metadata.source}): it holds commands only (no states, "
+            f"observations or road); this needs a recording made in {hcs_gym.ENV_ID}"
+        )
 
 
 @dataclass(frozen=True)
@@ -145,24 +170,26 @@ def _episode(manifest: Manifest, index: int) -> Episode:
     (metadata,) = checked
     n_steps = arrays.n_steps
     observations = arrays.observations
-    if observations.ndim != 2 or observations.shape[1] <= COMMAND_SLICE.stop:
-        raise DatasetError(f"{source}: observations of shape {observations.shape} are not HCSDriving's")
     if arrays.actions.shape != (n_steps, 2):
         raise DatasetError(f"{source}: commands have shape {arrays.actions.shape}, expected ({n_steps}, 2)")
     _check_finite(arrays, source)
-    if not np.array_equal(observations[1:, COMMAND_SLICE], arrays.actions):
-        raise DatasetError(f"{source}: commands disagree with the command slots of the next observations")
-    if POSE_INFO not in arrays.infos and not metadata.imported:
-        raise DatasetError(f"{source}: infos lack {POSE_INFO!r}")
+    recorded = not metadata.imported
+    if recorded:
+        if observations.ndim != 2 or observations.shape[1] <= COMMAND_SLICE.stop:
+            raise DatasetError(f"{source}: observations of shape {observations.shape} are not HCSDriving's")
+        if not np.array_equal(observations[1:, COMMAND_SLICE], arrays.actions):
+            raise DatasetError(f"{source}: commands disagree with the command slots of the next observations")
+        if POSE_INFO not in arrays.infos:
+            raise DatasetError(f"{source}: infos lack {POSE_INFO!r}")
     infos = {key: _read_only(values) for key, values in arrays.infos.items()}
     intended = infos.pop(INTENDED_ACTION_INFO, None)
     return Episode(
-        states=_read_only(observations[:-1, STATE_SLICE]),
+        states=_read_only(observations[:-1, STATE_SLICE]) if recorded else None,
         commands=_read_only(arrays.actions),
-        observations=_read_only(observations),
+        observations=_read_only(observations) if recorded else None,
         poses=infos.get(POSE_INFO),
         intended_commands=None if intended is None else intended[1:],
-        rewards=_read_only(arrays.rewards),
+        rewards=_read_only(arrays.rewards) if recorded else None,
         infos=infos,
         metadata=metadata,
         source=source,

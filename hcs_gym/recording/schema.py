@@ -315,7 +315,10 @@ def check_env_spec(meta: EpisodeMetadata, source: str) -> None:
 def episode_step_limit(meta: EpisodeMetadata, source: str) -> int:
     """The most steps an episode of ``meta`` can have: its env's time limit (``env_kwargs``'
     ``time_limit_s``, default 300 s = 15,000 steps of 0.02 s, over ``action_repeat``), at most
-    :data:`MAX_EPISODE_STEPS`. ValueError naming ``source`` if those arguments are malformed."""
+    :data:`MAX_EPISODE_STEPS`; an imported log has no env: :data:`MAX_EPISODE_STEPS`. ValueError
+    naming ``source`` if those arguments are malformed."""
+    if meta.imported:
+        return MAX_EPISODE_STEPS
     kwargs = meta.env_kwargs
     time_limit_s = kwargs.get("time_limit_s", DEFAULT_TIME_LIMIT_S)
     action_repeat = kwargs.get("action_repeat", 1)

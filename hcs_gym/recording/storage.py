@@ -349,16 +349,17 @@ class DatasetWriter:
 
     def _check_compatible(self, manifest: Manifest) -> None:
         metadata_file = manifest.data_dir / METADATA_FILE
+        stored_id = _spec_id(manifest.metadata.get("env_spec"), metadata_file)
+        new_id = _spec_id(self._env_spec_json, metadata_file)
+        if stored_id != new_id:
+            without_env = " (a dataset without an env, e.g. imported from a log)" if stored_id is None else ""
+            raise DatasetError(f"{metadata_file}: recorded in env {stored_id!r}{without_env}, not {new_id!r}")
         for key, value in self._spaces.items():
             if manifest.metadata.get(key) != value:
                 raise DatasetError(
                     f"{metadata_file}: {key} {manifest.metadata.get(key)!r:.200} differs from the env's "
                     f"{value}"
                 )
-        stored_id = _spec_id(manifest.metadata.get("env_spec"), metadata_file)
-        new_id = _spec_id(self._env_spec_json, metadata_file)
-        if stored_id != new_id:
-            raise DatasetError(f"{metadata_file}: recorded in env {stored_id!r}, not {new_id!r}")
 
     def _set_aside_unlisted(self) -> None:
         """Delete this writer's kind of temporary files; move anything else the manifest does not list
