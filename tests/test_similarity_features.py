@@ -6,7 +6,6 @@ import scipy.linalg
 import scipy.signal
 
 from hcs_gym.similarity.features import (
-    default_transforms,
     fft_psd,
     frames,
     fwt,
@@ -18,6 +17,7 @@ from hcs_gym.similarity.features import (
     scaled_features,
     sequency_permutation,
 )
+from hcs_gym.similarity.trajectories import ENV_CHANNELS, transforms_of
 
 
 def sequency_ordered_hadamard(k: int) -> np.ndarray:
@@ -77,9 +77,9 @@ def test_fft_psd_equals_scipy_spectrogram():
     np.testing.assert_allclose(fft_psd(frames(signal, 16)), expected.T, rtol=1e-12, atol=1e-14)
 
 
-def test_default_transforms_fft_for_states_fwt_for_commands():
-    assert default_transforms(5) == ("fft", "fft", "fft", "fwt", "fwt")
-    assert default_transforms(2) == ("fft", "fft")
+def test_transforms_follow_the_channel_roles_fft_for_states_fwt_for_commands():
+    assert transforms_of(ENV_CHANNELS) == ("fft", "fft", "fft", "fwt", "fwt")
+    assert transforms_of(("command", "command")) == ("fwt", "fwt")
 
 
 def test_constant_signals_never_divide_by_zero():

@@ -73,8 +73,9 @@ def test_quantise_returns_nearest_codeword(driving_features):
 
 def test_stops_splitting_when_every_vector_is_a_codeword():
     vectors = np.repeat(np.eye(3), 10, axis=0)
-    codebook = lbg(vectors, 128, random_state=0)
-    assert codebook.size == 4  # 1 -> 2 -> 4 codewords reach zero distortion on 3 distinct vectors
+    with pytest.warns(RuntimeWarning, match="only 3 distinct"):
+        codebook = lbg(vectors, 128, random_state=0)
+    assert codebook.size == 3  # the 3 distinct vectors, each once: zero distortion
     assert codebook.distortion_history[-1] == 0.0
 
 

@@ -1,15 +1,19 @@
 """``hcs-gym similarity``: the Table-3 matrix, the ceiling, model fidelity and driver classification.
 
     hcs-gym similarity --recordings recordings/*-train-v0 --held-out recordings/*-test-v0 \\
-        [--models stan.npz tim=runs/tim.npz ...] [--roads N --road-seed S] [--out runs/similarity]
+        [--models stan.npz tim=runs/tim.npz ...] [--roads N --road-seed S] [--out runs/similarity] \\
+        [--measure FILE | --save-measure FILE]
 
 ``--recordings`` are each driver's reference (training) recordings, grouped by the driver named in the
 episodes; ``--held-out`` are other runs of the same drivers, classified against the references and
 compared with them (the ceiling). Each ``--models`` file is an HCS model (``hcs-gym train``), rolled
 out on the roads of its driver's held-out runs (else of its reference runs; ``--roads N --road-seed
 S``: N seeded random roads instead) and added to the matrix as "<driver>'s HCS model"; its driver is
-the one it was trained on, or ``DRIVER=MODEL``. The work itself is
-:func:`hcs_gym.similarity_study.run_study`.
+the one it was trained on, or ``DRIVER=MODEL``. One driver gives the matrix and its ceiling, no
+classification (it needs two). sigma depends on the population the codebook is fitted on:
+``--save-measure FILE`` saves the measure fitted on this study's recorded groups, ``--measure FILE``
+reuses a saved one (its codebook, scaling and settings) for every cell and the classification. The
+work itself is :func:`hcs_gym.similarity_study.run_study`.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from agents.commands._options import (
     add_road_arguments,
     add_seed_argument,
 )
-from agents.commands._outputs import check_writable_dir
+from agents.commands._outputs import check_writable_dir, check_writable_file
 
 HELP = "similarity matrix (Table 3) of drivers and HCS models, ceiling, and driver classification"
 DEFAULT_OUT = Path("runs/similarity")
@@ -78,6 +82,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="LBG codewords (default: the study's 512; the article's Table 3 used 128)",
     )
+    measure = parser.add_mutually_exclusive_group()
+    measure.add_argument(
+        "--measure",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="reuse a saved similarity measure (codebook, scaling, settings) instead of fitting one",
+    )
+    measure.add_argument(
+        "--save-measure",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="save the measure fitted on the recorded groups (.npz; an existing file is never replaced)",
+    )
     add_seed_argument(parser, "seed of the codebook and HMM starts")
     add_out_argument(parser, "output directory", default=DEFAULT_OUT)
     add_quiet_argument(parser, "progress bars (model rollouts)")
@@ -111,19 +130,34 @@ def load_models(specs: list[str]) -> dict[str, Any]:
     return models
 
 
+def measure_path(path: Path) -> Path:
+    """Where ``--save-measure`` writes (``.npz`` appended as the measure's ``save`` does); ValueError if
+    a file is already there (it is never replaced) or it cannot be written."""
+    path = path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+    if path.exists():
+        raise ValueError(f"--save-measure {path}: already exists; reuse it with --measure {path}")
+    return check_writable_file(path, "--save-measure")
+
+
 def run(args: argparse.Namespace) -> int:
+    from hcs_gym.similarity import StochasticSimilarity
     from hcs_gym.similarity_study import (
         format_study,
         load_driver_runs,
         model_rollouts,
         run_study,
         save_study,
+        study_measure,
         study_similarity,
     )
 
     if args.roads is not None and not args.models:
         raise ValueError("--roads chooses where --models are rolled out; give --models too")
+    if args.measure is not None and args.codebook_size is not None:
+        raise ValueError("--codebook-size: the settings come from --measure's file; give one of the two")
     check_writable_dir(args.out, "--out")
+    save_to = None if args.save_measure is None else measure_path(args.save_measure)
+    saved = None if args.measure is None else StochasticSimilarity.load(args.measure)
     references = load_driver_runs(args.recordings)
     held_out = None if args.held_out is None else load_driver_runs(args.held_out)
     rollouts = None
@@ -141,17 +175,11 @@ def run(args: argparse.Namespace) -> int:
     if args.codebook_size is not None:
         overrides["codebook_size"] = args.codebook_size
     options = {} if args.window is None else {"window_s": args.window}
-    result = run_study(
-        references,
-        held_out,
-        rollouts,
-        similarity=study_similarity(**overrides),
-        pair=args.pair,
-        **options,
-    )
+    similarity = study_similarity(**overrides) if saved is None else saved
+    result = run_study(references, held_out, rollouts, similarity=similarity, pair=args.pair, **options)
     print(format_study(result))
-    if not result.classifications:
-        print("\n(no --held-out recordings: nothing to classify, no ceiling)")
     paths = save_study(result, args.out)
+    if save_to is not None:
+        paths.append(study_measure(references, held_out, study_similarity(**overrides)).save(save_to))
     print(f"\nwrote {', '.join(str(p) for p in paths)}")
     return 0

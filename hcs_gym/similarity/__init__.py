@@ -1,5 +1,8 @@
 """HMM-based stochastic similarity between trajectories (article eq. 12-26, 39; Fig. 2-3; Table 3).
 
+Trajectories carry a role per channel (state -> FFT, command -> FWT) and a sample period
+(:class:`SampledTrajectory`; episodes supply theirs, bare arrays only in the env's 5-column layout).
+
 Pipeline: 16-sample frames (50 % overlap) -> Hamming+FFT PSD (states) / sequency FWT PSD (commands)
 -> per-dimension scaling from the reference -> LBG codebook (128) -> discrete HMMs (8 states,
 Baum-Welch) -> ``sigma = sqrt(P_12 P_21 / (P_11 P_22))``.
@@ -21,6 +24,7 @@ from hcs_gym.similarity.measure import (
 from hcs_gym.similarity.monitor import LearningMonitor, window_probabilities
 from hcs_gym.similarity.symbolise import Symboliser
 from hcs_gym.similarity.table import SimilarityMatrix
+from hcs_gym.similarity.trajectories import SampledTrajectory
 from hcs_gym.similarity.vq import Codebook, lbg
 from hcs_gym.similarity.wrapper import HMMSimilarity, RolloutScores, score_rollouts
 
@@ -32,6 +36,7 @@ __all__ = [
     "HMMSimilarity",
     "LearningMonitor",
     "RolloutScores",
+    "SampledTrajectory",
     "SimilarityMatrix",
     "StochasticSimilarity",
     "Symboliser",

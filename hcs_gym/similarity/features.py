@@ -149,13 +149,6 @@ def fwt_psd(frames_: np.ndarray) -> np.ndarray:
 _PSD = {"fft": fft_psd, "fwt": fwt_psd}
 
 
-def default_transforms(n_dims: int, n_state_dims: int = 3) -> tuple[str, ...]:
-    """The article's choice: FFT for the first ``n_state_dims`` (states), FWT for the rest (commands)."""
-    if n_dims < 1:
-        raise ValueError(f"a trajectory needs at least one dimension, got {n_dims}")
-    return ("fft",) * min(n_state_dims, n_dims) + ("fwt",) * max(n_dims - n_state_dims, 0)
-
-
 def check_transforms(transforms: Sequence[str], n_dims: int) -> tuple[str, ...]:
     """Validate one transform name ("fft" or "fwt") per trajectory dimension."""
     transforms = tuple(transforms)

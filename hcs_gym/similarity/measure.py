@@ -9,6 +9,10 @@ above 1 is a finding to report.
 
 Every HMM of one comparison starts from the same seeded random starts, so ``sigma(O, O) = 1`` and
 ``sigma(O_1, O_2) = sigma(O_2, O_1)`` hold exactly.
+
+A group of a single symbol (one frame in all) has no sigma: its HMM sees no transition, so its
+transition matrix stays at the random start; it raises ValueError. Fewer symbols than HMM states
+give a sigma, but an unidentifiable model (the wrapper and the study refuse them).
 """
 
 from __future__ import annotations
@@ -32,15 +36,16 @@ from hcs_gym.similarity.hmm import (
     fit_hmm,
     sequence_bounds,
 )
-from hcs_gym.similarity.symbolise import Symboliser
-from hcs_gym.similarity.table import DEFAULT_MATRIX_PNG, SimilarityMatrix
-from hcs_gym.similarity.trajectories import as_trajectory_group
+from hcs_gym.similarity.symbolise import CodebookSize, Symboliser
+from hcs_gym.similarity.table import SimilarityMatrix
+from hcs_gym.similarity.trajectories import as_sampled_group
 
 SymbolGroup = tuple[np.ndarray, np.ndarray]
 """Symbols of one or more sequences, concatenated, and each sequence's length."""
 FORMAT_NAME = "hcs-gym/stochastic-similarity"
-FORMAT_VERSION = 2
-"""Version of the saved-reference file (:meth:`StochasticSimilarity.save`)."""
+FORMAT_VERSION = 3
+"""Version of the saved-reference file (:meth:`StochasticSimilarity.save`); 3 added the channel roles
+and the sample period."""
 _WHAT = "StochasticSimilarity"
 _ARRAYS = (
     "scale",
@@ -139,10 +144,16 @@ def symbol_group(sequences: np.ndarray | Sequence[np.ndarray], n_symbols: int, n
 
 
 def check_group(group: SymbolGroup, n_symbols: int, name: str = "symbols") -> SymbolGroup:
-    """Validate a :data:`SymbolGroup` (symbols in [0, n_symbols), lengths summing to their number)."""
+    """Validate a :data:`SymbolGroup` (symbols in [0, n_symbols), lengths summing to their number, at
+    least 2 symbols: one gives no transition to learn, no sigma)."""
     symbols = check_symbols(group[0], n_symbols, name)
     lengths = np.asarray(group[1], dtype=np.int64)
     sequence_bounds(symbols.shape[0], lengths)
+    if symbols.shape[0] < 2:
+        raise ValueError(
+            f"{name}: {symbols.shape[0]} symbol (one frame) cannot give a sigma - its HMM learns no "
+            "transition from it; give at least 2 symbols (one frame and a half)"
+        )
     return symbols, lengths
 
 
@@ -228,14 +239,22 @@ class StochasticSimilarity:
 
     Args:
         frame: samples per frame k (16), 50 % overlap, full frames only.
-        codebook_size: LBG codewords 2^m (128).
+        codebook_size: LBG codewords 2^m (128), or ``"auto"`` (:class:`Symboliser`).
         n_states: HMM states (8).
         eps: smoothing floor of lambda-hat (1e-4).
-        transforms: "fft"/"fwt" per trajectory dimension; default FFT for the 3 states, FWT for the rest.
+        transforms: "fft"/"fwt" per trajectory dimension; default from the channel roles (state ->
+            FFT, command -> FWT).
+        channels: the role (``"state"``/``"command"``) of each column of a bare array; without them
+            only the env's 5-column layout is accepted (episodes and ``SampledTrajectory`` carry theirs).
+        sample_period_s: sample period of bare arrays, s (default the env's ``DT_S``, 0.02 s). The
+            measure works at its references' rate and resamples anything else to it (:class:`Symboliser`).
+        min_frames: skip pieces with fewer full frames, with a warning (``None``: refuse pieces shorter
+            than one frame).
         tol, max_iter, n_restarts, n_jobs: the Baum–Welch stopping rule and restarts (:class:`HMMSettings`).
         random_state: seed of the LBG splits and the HMM starts; fixed -> deterministic results.
 
-    Fitted attributes: ``symboliser_``, ``settings_``, ``reference_symbols_`` (a :data:`SymbolGroup`),
+    Fitted attributes: ``symboliser_`` (with ``channels_``, ``sample_period_s_``, ``codebook_size_``,
+    ``n_skipped_``), ``settings_``, ``reference_symbols_`` (a :data:`SymbolGroup`),
     ``reference_fit_`` (:class:`HMMFit`), ``reference_model_`` (lambda-hat), ``reference_log_likelihood_``
     (per-symbol log P(O_ref | lambda-hat_ref)).
     """
@@ -243,11 +262,14 @@ class StochasticSimilarity:
     def __init__(
         self,
         frame: int = 16,
-        codebook_size: int = 128,
+        codebook_size: CodebookSize = 128,
         n_states: int = 8,
         eps: float = 1e-4,
         *,
         transforms: Sequence[str] | None = None,
+        channels: Sequence[str] | None = None,
+        sample_period_s: float | None = None,
+        min_frames: int | None = None,
         tol: float = DEFAULT_TOL,
         max_iter: int = DEFAULT_MAX_ITER,
         n_restarts: int = DEFAULT_RESTARTS,
@@ -259,6 +281,9 @@ class StochasticSimilarity:
         self.n_states = n_states
         self.eps = eps
         self.transforms = None if transforms is None else tuple(transforms)
+        self.channels = None if channels is None else tuple(channels)
+        self.sample_period_s = sample_period_s
+        self.min_frames = min_frames
         self.tol = tol
         self.max_iter = max_iter
         self.n_restarts = n_restarts
@@ -272,8 +297,16 @@ class StochasticSimilarity:
         lbg_seed, hmm_seed = np.random.SeedSequence(seed_from(self.random_state)).generate_state(2)
         return int(lbg_seed), int(hmm_seed)
 
-    def _symboliser(self, reference: Any, lbg_seed: int) -> Symboliser:
-        return Symboliser(self.frame, self.codebook_size, self.transforms, lbg_seed).fit(reference)
+    def _symboliser(self, lbg_seed: int) -> Symboliser:
+        return Symboliser(
+            self.frame,
+            self.codebook_size,
+            self.transforms,
+            lbg_seed,
+            channels=self.channels,
+            sample_period_s=self.sample_period_s,
+            min_frames=self.min_frames,
+        )
 
     def _settings(self, hmm_seed: int) -> HMMSettings:
         return HMMSettings(
@@ -281,10 +314,12 @@ class StochasticSimilarity:
         )
 
     def fit(self, reference_trajectories: Any) -> StochasticSimilarity:
-        """Fit scaling, codebook and reference HMM on the reference trajectories (one or a sequence)."""
+        """Fit scaling, codebook and reference HMM on the reference trajectories (one, a sequence, or
+        a mapping of named groups)."""
         lbg_seed, hmm_seed = self._seeds()
-        symboliser = self._symboliser(reference_trajectories, lbg_seed)
-        group = symboliser.transform_group(reference_trajectories, "reference")
+        symboliser = self._symboliser(lbg_seed)
+        group = symboliser.symbols_of_features(symboliser.fit_features(reference_trajectories))
+        group = check_group(group, symboliser.n_symbols, "reference")
         self._set_reference(symboliser, self._settings(hmm_seed), group)
         return self
 
@@ -299,6 +334,9 @@ class StochasticSimilarity:
             "frame": symboliser.frame,
             "codebook_size": self.codebook_size,
             "transforms": list(symboliser.transforms_),
+            "channels": list(symboliser.channels_),
+            "sample_period_s": symboliser.sample_period_s_,
+            "min_frames": self.min_frames,
             "settings": self.settings_.to_dict(),
             "random_state": self.random_state,
             "fit": {
@@ -330,6 +368,9 @@ class StochasticSimilarity:
             n_states=settings.n_states,
             eps=settings.eps,
             transforms=header["transforms"],
+            channels=header["channels"],
+            sample_period_s=header["sample_period_s"],
+            min_frames=header["min_frames"],
             tol=settings.tol,
             max_iter=settings.max_iter,
             n_restarts=settings.n_restarts,
@@ -337,7 +378,12 @@ class StochasticSimilarity:
             random_state=header["random_state"],
         )
         symboliser = Symboliser.from_fitted(
-            header["frame"], header["transforms"], arrays["scale"], arrays["codewords"]
+            header["frame"],
+            header["transforms"],
+            arrays["scale"],
+            arrays["codewords"],
+            header["channels"],
+            header["sample_period_s"],
         )
         model = DiscreteHMM(arrays["startprob"], arrays["transmat"], arrays["emissionprob"])
         fit = HMMFit(model, **header["fit"])
@@ -375,8 +421,13 @@ class StochasticSimilarity:
         self.reference_model_ = self.reference_fit_.model.smoothed(settings.eps)
         self.reference_log_likelihood_ = per_symbol_log_likelihood(group, self.reference_model_)
 
+    @property
+    def fitted(self) -> bool:
+        """Whether :meth:`fit` (or :meth:`load`) has given this object a reference."""
+        return hasattr(self, "reference_model_")
+
     def _check_fitted(self) -> None:
-        if not hasattr(self, "reference_model_"):
+        if not self.fitted:
             raise NotFittedError(
                 "this StochasticSimilarity is not fitted: call fit(reference_trajectories) first"
             )
@@ -394,14 +445,22 @@ class StochasticSimilarity:
         """Fewest samples a trajectory needs to be scored: one full frame."""
         return int(self.frame)
 
-    def symbols(self, trajectories: Any) -> SymbolGroup:
-        """Symbols of one trajectory or a group of them, on the reference's scale and codebook."""
+    def symbols(
+        self,
+        trajectories: Any,
+        *,
+        channels: Sequence[str] | None = None,
+        sample_period_s: float | None = None,
+    ) -> SymbolGroup:
+        """Symbols of one trajectory or a group of them, on the reference's scale and codebook, at its
+        rate; ``channels``/``sample_period_s`` describe bare arrays (default: the measure's own)."""
         self._check_fitted()
-        return self.symboliser_.transform_group(trajectories)
+        group = described(trajectories, "trajectories", channels, sample_period_s)
+        return self.symboliser_.transform_group(group)
 
-    def log_likelihood(self, trajectories: Any) -> float:
+    def log_likelihood(self, trajectories: Any, **description: Any) -> float:
         """Per-symbol log P(O | lambda-hat_ref) of trajectories (natural log; eq. 12's log P_i,ref)."""
-        return per_symbol_log_likelihood(self.symbols(trajectories), self.reference_model_)
+        return per_symbol_log_likelihood(self.symbols(trajectories, **description), self.reference_model_)
 
     def score_symbols(self, group: SymbolGroup) -> float:
         """sigma of an already converted symbol group against the reference (unclipped)."""
@@ -419,31 +478,36 @@ class StochasticSimilarity:
         )
         return float(sigma_from_log_likelihoods(per_symbol)[0, 1])
 
-    def score(self, trajectories: Any) -> float:
-        """sigma between trajectories (one, or a group scored as one) and the fitted reference."""
-        return self.score_symbols(self.symbols(trajectories))
+    def score(self, trajectories: Any, **description: Any) -> float:
+        """sigma between trajectories (one, or a group scored as one) and the fitted reference;
+        ``channels=``/``sample_period_s=`` describe bare arrays (:meth:`symbols`)."""
+        return self.score_symbols(self.symbols(trajectories, **description))
 
     def similarity_matrix(
         self,
         groups: Mapping[str, Any],
         reference_groups: Sequence[str] | None = None,
         *,
-        path: str | Path | None = DEFAULT_MATRIX_PNG,
+        channels: Sequence[str] | None = None,
+        sample_period_s: float | None = None,
+        path: str | Path | None = None,
         verbose: bool = True,
     ) -> SimilarityMatrix:
-        """Table-3-style sigma between named groups of trajectories; printed, returned, saved as PNG.
+        """Table-3-style sigma between named groups of trajectories; printed, returned, saved as PNG if asked.
 
         Args:
             groups: name -> one trajectory or a sequence of trajectories (e.g. "Stan", "Stan's model").
             reference_groups: the names holding *human* data. One scaling and one codebook are fitted on
                 all their trajectories together and used for every cell. ``None`` uses this object's
                 fitted reference symboliser instead (call :meth:`fit` first).
-            path: heatmap PNG to write (``None``: no file).
+            channels, sample_period_s: describe bare arrays (default: the measure's own).
+            path: heatmap PNG to write (default ``None``: no file).
             verbose: print the table.
         """
         if not groups:
             raise ValueError("similarity_matrix needs at least one named group")
         labels = list(groups)
+        groups = {name: described(groups[name], name, channels, sample_period_s) for name in labels}
         if reference_groups is None:
             self._check_fitted()
             symboliser, settings = self.symboliser_, self.settings_
@@ -453,10 +517,13 @@ class StochasticSimilarity:
             unknown = [name for name in reference_names if name not in groups]
             if not reference_names or unknown:
                 raise ValueError(f"reference_groups {list(reference_names)} must name groups among {labels}")
-            pooled = [t for name in reference_names for t in as_trajectory_group(groups[name], name)]
             lbg_seed, hmm_seed = self._seeds()
-            symboliser, settings = self._symboliser(pooled, lbg_seed), self._settings(hmm_seed)
-        symbols = [symboliser.transform_group(groups[name], name) for name in labels]
+            symboliser, settings = self._symboliser(lbg_seed), self._settings(hmm_seed)
+            symboliser.fit({name: groups[name] for name in reference_names})
+        symbols = [
+            check_group(symboliser.transform_group(groups[name], name), symboliser.n_symbols, name)
+            for name in labels
+        ]
         sigma, per_symbol = similarity_of_groups(symbols, symboliser.n_symbols, settings, progress=verbose)
         matrix = SimilarityMatrix(labels, sigma, per_symbol, reference_names)
         if verbose:
@@ -464,3 +531,13 @@ class StochasticSimilarity:
         if path is not None:
             matrix.save_png(path)
         return matrix
+
+
+def described(
+    trajectories: Any, name: str, channels: Sequence[str] | None, sample_period_s: float | None
+) -> Any:
+    """``trajectories`` as they are, or - given ``channels``/``sample_period_s`` for bare arrays - as
+    a list of :class:`~hcs_gym.similarity.trajectories.SampledTrajectory`."""
+    if channels is None and sample_period_s is None:
+        return trajectories
+    return as_sampled_group(trajectories, name, channels, sample_period_s)

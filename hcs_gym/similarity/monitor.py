@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from hcs_gym.layout import DT_S
 from hcs_gym.similarity.measure import StochasticSimilarity
-from hcs_gym.similarity.trajectories import as_trajectory
+from hcs_gym.similarity.resample import same_period
+from hcs_gym.similarity.trajectories import SampledTrajectory
 from hcs_gym.similarity.wrapper import resolve_reference
 
 
@@ -37,18 +37,26 @@ class LearningMonitor:
     Args:
         expert: a fitted :class:`StochasticSimilarity` (or a saved file / expert trajectories).
         window_symbols: w, symbols per window (50 symbols span 16 + 8 * 49 = 408 samples, 8.2 s at 50 Hz).
-        dt_s: duration of one sample (for the time axis).
+        dt_s: duration of one sample, s (for the time axis); default and only accepted value: the
+            expert measure's sample period (samples are framed online, at the measure's rate).
 
-    Feed samples with :meth:`update` (one step) or :meth:`extend` (many); read ``times_s`` and
-    ``values`` (the p history) or draw :meth:`save_png`.
+    Samples are (d,) rows in the expert's channel order (``expert.symboliser_.channels_``). Feed them
+    with :meth:`update` (one step) or :meth:`extend` (many); read ``times_s`` and ``values`` (the p
+    history) or draw :meth:`save_png`.
     """
 
-    def __init__(self, expert: Any, window_symbols: int = 50, dt_s: float = DT_S) -> None:
+    def __init__(self, expert: Any, window_symbols: int = 50, dt_s: float | None = None) -> None:
         self.expert = resolve_reference(expert)
         if int(window_symbols) != window_symbols or window_symbols < 1:
             raise ValueError(f"window_symbols must be a positive integer, got {window_symbols!r}")
         self.window_symbols = int(window_symbols)
-        self.dt_s = float(dt_s)
+        period = self.expert.symboliser_.sample_period_s_
+        if dt_s is not None and not same_period(float(dt_s), period):
+            raise ValueError(
+                f"dt_s {dt_s} s differs from the expert measure's sample period {period} s; the monitor "
+                "frames samples online at the measure's rate (resample them first)"
+            )
+        self.dt_s = period
         self._model = self.expert.reference_model_
         self._stationary = self._model.stationary_distribution()
         self.reset()
@@ -64,13 +72,22 @@ class LearningMonitor:
     def update(self, sample: Any) -> float | None:
         """Add one (d,) sample (state then command); return the new p if a window just completed."""
         sample = np.asarray(sample, dtype=np.float64).reshape(-1)
+        symboliser = self.expert.symboliser_
+        if sample.size != symboliser.n_dims:
+            raise ValueError(
+                f"a sample of {sample.size} values, the expert has {symboliser.n_dims} channels "
+                f"{symboliser.channels_}"
+            )
         frame = self.expert.frame
         self._samples.append(sample)
         self._samples = self._samples[-frame:]
         self._n_samples += 1
         if self._n_samples < frame or (self._n_samples - frame) % (frame // 2):
             return None
-        self._symbols.append(int(self.expert.symboliser_.transform(np.array(self._samples))[0]))
+        last_frame = SampledTrajectory(
+            np.array(self._samples), symboliser.channels_, symboliser.sample_period_s_
+        )
+        self._symbols.append(int(symboliser.transform(last_frame)[0]))
         if len(self._symbols) < self.window_symbols:
             return None
         window = np.array(self._symbols[-self.window_symbols :], dtype=np.int64)
@@ -82,7 +99,10 @@ class LearningMonitor:
 
     def extend(self, samples: Any) -> np.ndarray:
         """Add a (n, d) block of samples; return the p values that completed in it."""
-        new = [self.update(row) for row in as_trajectory(samples, "samples")]
+        samples = np.asarray(samples, dtype=np.float64)
+        if samples.ndim != 2:
+            raise ValueError(f"samples must be a (n, d) block, got shape {samples.shape}")
+        new = [self.update(row) for row in samples]
         return np.array([value for value in new if value is not None], dtype=np.float64)
 
     def save_png(self, path: str | Path, title: str = "learning monitor p(t), eq. (39)") -> Path:

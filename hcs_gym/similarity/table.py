@@ -10,8 +10,6 @@ from typing import Any
 
 import numpy as np
 
-DEFAULT_MATRIX_PNG = Path("runs/figures/similarity_matrix.png")
-
 
 @dataclass(frozen=True)
 class SimilarityMatrix:

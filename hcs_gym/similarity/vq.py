@@ -18,13 +18,16 @@ Choices (also in the README):
   runs again; this makes the codebooks as good as or better than k-means++ (``kmeans2``) ones.
 * An empty cell is moved onto the training vector farthest from its codeword (largest squared error),
   which can only lower the distortion.
-* Splitting stops early, with fewer than ``size`` codewords, once the distortion is exactly zero (every
-  training vector already is a codeword): more codewords could never be used.
+* Codewords are distinct. Asking for at least as many codewords as there are distinct training vectors
+  gives those vectors as the codebook (zero distortion), with a RuntimeWarning when they are fewer
+  than asked for; splitting also stops early once the distortion is exactly zero, and a codeword
+  equal to an earlier one (which could never be chosen) is dropped.
 * The matrix products run with BLAS limited to one thread (:mod:`hcs_gym.similarity.threads`).
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numba as nb
@@ -202,7 +205,8 @@ class Codebook:
     """A fitted vector-quantiser codebook.
 
     Attributes:
-        codewords: (K, D) codeword vectors, K = 2^m (fewer only if the data had fewer distinct vectors).
+        codewords: (K, D) distinct codeword vectors, K = 2^m (fewer only if the data had fewer distinct
+            vectors).
         distortion_history: mean squared distortion of the root, then after every Lloyd iteration and
             every codeword migration, in order (never increasing).
     """
@@ -272,6 +276,16 @@ def lbg(
         raise ValueError(f"codebook size must be a power of two 2^m >= 1, got {size!r}")
     if max_lloyd_iter < 1:
         raise ValueError(f"max_lloyd_iter must be >= 1, got {max_lloyd_iter}")
+    distinct = distinct_rows(vectors)
+    if distinct.shape[0] <= size:
+        if distinct.shape[0] < size:
+            warnings.warn(
+                f"asked for {size} codewords, but the {vectors.shape[0]} training vectors hold only "
+                f"{distinct.shape[0]} distinct ones: the codebook is those {distinct.shape[0]} vectors",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        return Codebook(codewords=distinct, distortion_history=(0.0,))
     rng = np.random.default_rng(random_state)
     labels = np.zeros(vectors.shape[0], dtype=np.int64)
     codewords = vectors.mean(axis=0, keepdims=True)
@@ -285,4 +299,10 @@ def lbg(
             history.extend(moves)
             if moves:
                 codewords, labels = _lloyd(vectors, labels, n_codewords, tol, max_lloyd_iter, history)
-    return Codebook(codewords=codewords, distortion_history=tuple(history))
+    return Codebook(codewords=distinct_rows(codewords), distortion_history=tuple(history))
+
+
+def distinct_rows(vectors: np.ndarray) -> np.ndarray:
+    """The distinct rows of a 2-D array, each at its first occurrence, in order."""
+    _, first = np.unique(vectors, axis=0, return_index=True)
+    return vectors[np.sort(first)] if first.size < vectors.shape[0] else vectors

@@ -9,6 +9,11 @@ matches a recorded episode's ``states``/``commands`` exactly. At the episode's l
 * ``info["hmm_similarity_reason"]``: only when sigma is ``nan`` — why (episode shorter than the
   minimum, non-finite samples, ...). Scoring never raises during training.
 
+The wrapper records the columns the reference's channel roles ask for: states and commands for a
+reference in the env's layout, the commands alone for a commands-only reference (an imported log), the
+states alone for a states-only one; every sample ``DT_S`` times the env's ``action_repeat`` apart
+(the measure resamples it to its own rate).
+
 Wrap outside any time limit (``gym.make`` already puts its ``TimeLimit`` inside), so the wrapper sees
 the episode's real end; it is a single-env wrapper (score vector-env rollouts with :func:`score_rollouts`).
 
@@ -27,10 +32,10 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
-from hcs_gym.layout import COMMAND_SLICE, STATE_SLICE
+from hcs_gym.layout import COMMAND_SLICE, DT_S, STATE_SLICE
 from hcs_gym.similarity.features import n_full_frames
 from hcs_gym.similarity.measure import StochasticSimilarity
-from hcs_gym.similarity.trajectories import as_trajectory
+from hcs_gym.similarity.trajectories import COMMAND, STATE, SampledTrajectory
 
 INFO_KEY = "hmm_similarity"
 REASON_KEY = "hmm_similarity_reason"
@@ -58,21 +63,42 @@ def default_min_steps(similarity: StochasticSimilarity) -> int:
 def score_or_reason(
     similarity: StochasticSimilarity, trajectory: Any, min_steps: int
 ) -> tuple[float, str | None]:
-    """(sigma, None), or (nan, reason) when the trajectory is too short or its data are unusable."""
+    """(sigma, None), or (nan, reason) when the trajectory (at the measure's rate, ``min_steps`` counted
+    there) is too short or its data are unusable."""
     try:
-        array = as_trajectory(trajectory)
+        piece = similarity.symboliser_.sampled(trajectory, "episode")
     except ValueError as error:
         return float("nan"), str(error)
-    if array.shape[0] < min_steps:
+    if piece.n_steps < min_steps:
         return float("nan"), (
-            f"episode of {array.shape[0]} steps is shorter than the minimum of {min_steps} steps "
-            f"({n_full_frames(array.shape[0], similarity.frame)} symbols; "
+            f"episode of {piece.n_steps} steps is shorter than the minimum of {min_steps} steps "
+            f"({n_full_frames(piece.n_steps, similarity.frame)} symbols; "
             f"{similarity.settings_.n_states} HMM states)"
         )
     try:
-        return similarity.score(array), None
+        return similarity.score(piece), None
     except ValueError as error:
         return float("nan"), str(error)
+
+
+def recorded_columns(
+    state_index: np.ndarray, command_index: np.ndarray, channels: tuple[str, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """(state columns, command columns) of the observation to record for a reference with roles
+    ``channels``: all of them, the commands alone, or the states alone; ValueError if none fits."""
+    options = [
+        (state_index, command_index),
+        (state_index[:0], command_index),
+        (state_index, command_index[:0]),
+    ]
+    for states, commands in options:
+        if (STATE,) * states.size + (COMMAND,) * commands.size == channels:
+            return states, commands
+    raise ValueError(
+        f"observation slices give {state_index.size + command_index.size} dimensions per step, the reference "
+        f"has {len(channels)} (observation: {state_index.size} states + {command_index.size} commands; "
+        f"reference channels {channels})"
+    )
 
 
 class HMMSimilarity(gym.Wrapper):
@@ -87,7 +113,8 @@ class HMMSimilarity(gym.Wrapper):
         state_slice, command_slice: where the state and the applied command sit in the observation.
         **similarity_kwargs: options of :class:`StochasticSimilarity` when ``reference`` is trajectories.
 
-    Attributes: ``similarity`` (the fitted reference), ``trajectory`` (the current episode so far, (k, 5)).
+    Attributes: ``similarity`` (the fitted reference), ``trajectory`` (the current episode so far, (k, d)
+    in the reference's channel order), ``sample_period_s`` (the env's step, s).
     """
 
     def __init__(
@@ -104,15 +131,14 @@ class HMMSimilarity(gym.Wrapper):
         shape = getattr(env.observation_space, "shape", None)
         if shape is None or len(shape) != 1:
             raise ValueError(f"HMMSimilarity needs a flat Box observation, got {env.observation_space}")
-        self._state_index = np.arange(shape[0])[state_slice]
-        self._command_index = np.arange(shape[0])[command_slice]
         self.similarity = resolve_reference(reference, **similarity_kwargs)
-        n_dims = self._state_index.size + self._command_index.size
-        if n_dims != self.similarity.symboliser_.n_dims:
-            raise ValueError(
-                f"observation slices give {n_dims} dimensions per step, the reference has "
-                f"{self.similarity.symboliser_.n_dims}"
-            )
+        self._state_index, self._command_index = recorded_columns(
+            np.arange(shape[0])[state_slice],
+            np.arange(shape[0])[command_slice],
+            self.similarity.symboliser_.channels_,
+        )
+        config = getattr(env.unwrapped, "config", None)
+        self.sample_period_s = DT_S * int(getattr(config, "action_repeat", 1))
         self.min_steps = default_min_steps(self.similarity) if min_steps is None else int(min_steps)
         if self.min_steps < self.similarity.min_samples:
             raise ValueError(
@@ -123,7 +149,7 @@ class HMMSimilarity(gym.Wrapper):
 
     @property
     def trajectory(self) -> np.ndarray:
-        """The episode's (states, applied commands) rows recorded so far: shape (k, 5)."""
+        """The episode's (states, applied commands) rows recorded so far: shape (k, d)."""
         width = self._state_index.size + self._command_index.size
         return np.array(self._rows, dtype=np.float64).reshape(-1, width)
 
@@ -143,7 +169,10 @@ class HMMSimilarity(gym.Wrapper):
         self._rows.append(np.concatenate([self._state, current[self._command_index]]))
         self._state = current[self._state_index]
         if terminated or truncated:
-            sigma, reason = score_or_reason(self.similarity, self.trajectory, self.min_steps)
+            recorded = SampledTrajectory(
+                self.trajectory, self.similarity.symboliser_.channels_, self.sample_period_s
+            )
+            sigma, reason = score_or_reason(self.similarity, recorded, self.min_steps)
             info = {**info, INFO_KEY: sigma}
             if reason is not None:
                 info[REASON_KEY] = reason

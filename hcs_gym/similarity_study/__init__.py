@@ -8,7 +8,7 @@ the driver-classification experiment (sigma against a Bayes classifier on aggreg
   :func:`model_rollouts` rolls out each driver's model where :func:`model_drives` says.
 * :mod:`~hcs_gym.similarity_study.table3` - :func:`similarity_table` (Table 3), :func:`ceiling_table`,
   :func:`fidelity_table`, :func:`similarity_ceiling`, :func:`rollouts_table`, :func:`study_similarity`
-  (the settings).
+  (the settings), :func:`study_measure` (the matrix's measure, fitted, to save and reuse).
 * :mod:`~hcs_gym.similarity_study.aggregate` - per-window aggregate statistics of driving.
 * :mod:`~hcs_gym.similarity_study.bayes` - :class:`GaussianBayesClassifier` (equal priors).
 * :mod:`~hcs_gym.similarity_study.classification` - :func:`classify_by_similarity`,
@@ -47,6 +47,7 @@ from hcs_gym.similarity_study.table3 import (
     rollouts_table,
     similarity_ceiling,
     similarity_table,
+    study_measure,
     study_similarity,
 )
 
@@ -83,6 +84,7 @@ __all__ = [
     "save_study",
     "similarity_ceiling",
     "similarity_table",
+    "study_measure",
     "study_similarity",
     "window_features",
 ]

@@ -166,7 +166,8 @@ def classify_by_similarity(
     """Assign every held-out run to the reference of highest sigma (module docstring).
 
     ``similarity`` carries the settings (frame, codebook size, HMM states, restarts, random_state);
-    default: :func:`~hcs_gym.similarity_study.table3.study_similarity`.
+    default: :func:`~hcs_gym.similarity_study.table3.study_similarity`. A fitted one (a saved measure)
+    brings its own scaling and codebook, used instead of one fitted on the references.
     """
     check_runs(references, held_out)
     similarity = study_similarity() if similarity is None else similarity
@@ -176,7 +177,8 @@ def classify_by_similarity(
         **{name: list(runs) for name, runs in references.items()},
         **dict(zip(run_keys, held_out, strict=True)),
     }
-    matrix = similarity.similarity_matrix(groups, reference_groups=names, path=None, verbose=False)
+    reference_groups = None if similarity.fitted else names
+    matrix = similarity.similarity_matrix(groups, reference_groups=reference_groups, verbose=False)
     scores = np.asarray(matrix.sigma)[len(names) :, : len(names)]
     return Classification(
         "similarity", "similarity sigma (eq. 14)", tuple(names), tuple(held_out), scores, "sigma"

@@ -4,7 +4,9 @@
 held-out runs (other roads) and its model's rollouts, and returns a :class:`StudyResult`;
 :mod:`~hcs_gym.similarity_study.report` prints and saves it (``hcs-gym similarity`` does both).
 Without held-out runs there is nothing to classify and no ceiling: the result holds the matrix and
-the models' sigma only.
+the models' sigma only. With one driver it holds the matrix (sigma between the driver's runs, its
+held-out runs and its model's runs) and the ceiling; classification, which needs two drivers, is
+skipped with a note.
 """
 
 from __future__ import annotations
@@ -52,6 +54,7 @@ class StudyResult:
             (:func:`~hcs_gym.similarity_study.table3.rollouts_table`; None without models).
         classifications: similarity first, then each Bayes classifier (empty without held-out runs).
         pair: the matched pair the classifications are also restricted to (None without held-out runs).
+        notes: what was skipped and why, one line each.
     """
 
     drivers: tuple[str, ...]
@@ -60,6 +63,7 @@ class StudyResult:
     rollouts: Table | None = None
     classifications: tuple[Classification, ...] = ()
     pair: tuple[str, str] | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def pair_classifications(self) -> tuple[Classification, ...]:
@@ -104,11 +108,20 @@ def run_study(
     matrix = similarity_table(groups, recorded, similarity)
     fidelity = fidelity_table(matrix, drivers)
     rollouts = rollouts_table(models, similarity) if models else None
+    notes = []
+    if similarity.fitted:
+        notes.append("codebook and scaling of the given fitted measure, not fitted on these runs")
     if not held_out:
-        return StudyResult(drivers, matrix, fidelity, rollouts)
+        notes.append("no held-out runs: nothing to classify, no ceiling")
+    elif len(drivers) < 2:
+        notes.append(f"one driver ({drivers[0]}): classification needs two drivers' references, skipped")
+    if not held_out or len(drivers) < 2:
+        return StudyResult(drivers, matrix, fidelity, rollouts, notes=tuple(notes))
     runs = [run for driver_runs in held_out.values() for run in driver_runs]
     classifications = [classify_by_similarity(references, runs, similarity)]
     for classifier in default_bayes_classifiers() if bayes is None else bayes:
         classifications.append(classify_by_aggregates(references, runs, classifier, window_s))
     first, second = closest_pair(references, window_s) if pair is None else pair
-    return StudyResult(drivers, matrix, fidelity, rollouts, tuple(classifications), (first, second))
+    return StudyResult(
+        drivers, matrix, fidelity, rollouts, tuple(classifications), (first, second), tuple(notes)
+    )

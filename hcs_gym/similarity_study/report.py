@@ -77,7 +77,7 @@ def confusion_markdown(classification: Classification) -> str:
 def classification_markdown(result: StudyResult) -> str:
     """The classification report: accuracies, confusion matrices, per-run predictions."""
     if not result.classifications:
-        return "No held-out runs: nothing was classified.\n"
+        return "Nothing was classified: " + "; ".join(result.notes or ("no held-out runs",)) + ".\n"
     pair = " vs ".join(result.pair or ())
     parts = [
         "# Driver classification",
@@ -103,6 +103,7 @@ def format_study(result: StudyResult) -> str:
         parts += ["", accuracy_table(result).to_markdown(digits=3)]
         for c in (*result.classifications, *result.pair_classifications):
             parts += ["", c.method, confusion_markdown(c)]
+    parts += [f"\n({note})" for note in result.notes]
     return "\n".join(parts)
 
 

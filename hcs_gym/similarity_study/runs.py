@@ -111,6 +111,12 @@ class Run:
     def from_episode(cls, episode: Any) -> Run:
         """The run of a recorded :class:`hcs_gym.recording.Episode`."""
         source = f"{dataset_name(episode.source)} episode {episode.index}"
+        if episode.states is None:
+            raise ValueError(
+                f"{source}: an imported episode of commands only (no states); the study's Bayes classifier "
+                "and model rollouts need the states - score commands-only logs with "
+                "hcs_gym.similarity.StochasticSimilarity"
+            )
         return cls.from_metadata(episode.trajectory, episode.metadata, source)
 
 

@@ -65,7 +65,9 @@ def similarity_table(
     similarity: StochasticSimilarity | None = None,
 ) -> SimilarityMatrix:
     """sigma between every pair of ``groups`` (module docstring); ``reference_groups`` name the recorded
-    groups whose runs fit the scaling and codebook. All runs must share one step period."""
+    groups whose runs fit the scaling and codebook - unless ``similarity`` is already fitted (a saved
+    measure): then its scaling, codebook and settings serve every cell. All runs must share one step
+    period."""
     empty = [name for name, runs in groups.items() if not runs]
     if empty:
         raise ValueError(f"groups without runs: {empty}")
@@ -73,10 +75,23 @@ def similarity_table(
     similarity = study_similarity() if similarity is None else similarity
     return similarity.similarity_matrix(
         {name: list(runs) for name, runs in groups.items()},
-        reference_groups=list(reference_groups),
-        path=None,
+        reference_groups=None if similarity.fitted else list(reference_groups),
         verbose=False,
     )
+
+
+def study_measure(
+    references: RunGroups, held_out: RunGroups | None = None, similarity: StochasticSimilarity | None = None
+) -> StochasticSimilarity:
+    """The measure behind the Table-3 matrix, fitted: scaling and codebook (and a reference HMM) on
+    every recorded group, as :func:`similarity_table` fits them - saved, it keeps sigma fixed across
+    studies (``hcs-gym similarity --save-measure`` / ``--measure``). ``similarity``: the settings
+    (default :func:`study_similarity`); a fitted one is returned as it is."""
+    similarity = study_similarity() if similarity is None else similarity
+    if similarity.fitted:
+        return similarity
+    groups, recorded = study_groups(references, held_out)
+    return similarity.fit({name: groups[name] for name in recorded})
 
 
 def matrix_table(matrix: SimilarityMatrix) -> Table:
