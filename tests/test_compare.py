@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import shutil
 from pathlib import Path
@@ -12,7 +11,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from filelock import FileLock  # a dependency of torch
-from stable_baselines3 import PPO
 
 from agents.cli import main
 from agents.compare import compare, thesis_verdicts
@@ -20,10 +18,10 @@ from agents.compare.budget import BUDGETS
 from agents.compare.recipes import shipped_demonstrations
 from agents.compare.scoring import similarity_drives
 from agents.compare.training import Entry, ModelCache, bc_entry, hcs_entry, rl_entry, training_data
-from agents.rl.normalization import NormalizationState
-from agents.rl.policy import POLICY_FILE
+from agents.rl.policy_file import POLICY_FILE, POLICY_FORMAT, POLICY_FORMAT_VERSION
 from agents.scripted import PRESETS
 from hcs_gym.evaluation import Table
+from hcs_gym.files import read_model_file, write_model_file
 from hcs_gym.recording.shipped import shipped_recordings_dir
 from hcs_gym.similarity_study import load_driver_runs
 
@@ -185,14 +183,14 @@ def test_thesis_verdicts_with_seeds() -> None:
 
 
 def _pendulum_policy_dir(tmp_path: Path, template: Path) -> Path:
-    """A policy directory whose model acts on Pendulum-v1's spaces."""
-    pendulum = PPO("MlpPolicy", gym.make("Pendulum-v1"), n_steps=64, device="cpu")
-    state = NormalizationState.initial("none", 1.0, 0.99)
+    """A policy directory whose file claims Pendulum-v1's observation space."""
+    header, arrays = read_model_file(template / POLICY_FILE, POLICY_FORMAT, POLICY_FORMAT_VERSION)
+    space = gym.make("Pendulum-v1").observation_space
+    header["observation_space"] = {"shape": list(space.shape), "dtype": str(space.dtype)}
+    arrays.update({"observation_space/low": space.low, "observation_space/high": space.high})
     directory = tmp_path / "pendulum"
     directory.mkdir()
-    pendulum.save(directory / "model.zip")
-    record = json.loads((template / POLICY_FILE).read_text())
-    (directory / POLICY_FILE).write_text(json.dumps({**record, "normalization": state.save(directory)}))
+    write_model_file(directory / POLICY_FILE, POLICY_FORMAT, POLICY_FORMAT_VERSION, header, arrays)
     return directory
 
 

@@ -17,9 +17,11 @@ from stable_baselines3.common.vec_env import VecCheckNan, VecNormalize
 import hcs_gym
 from agents.cli import main as cli_main
 from agents.rl import DEFAULTS, NormalizationState, RLPolicy, load_rl_policy, train_rl
-from agents.rl.policy import POLICY_FILE, POLICY_FORMAT, POLICY_FORMAT_VERSION
+from agents.rl.policy_file import POLICY_FILE, POLICY_FORMAT, POLICY_FORMAT_VERSION
+from agents.rl.sb3_zip import SB3_POLICY_FORMAT, SB3_POLICY_FORMAT_VERSION, SB3_POLICY_RECORD
 from agents.rl.vec_env import HCSVecEnv, make_reference_vec_env
 from hcs_gym.evaluation import evaluate
+from hcs_gym.files import read_model_file
 from hcs_gym.layout import FORCE_MAX_N, FORCE_MIN_N, STEER_LIMIT_RAD
 from hcs_gym.road import random_road
 from hcs_gym.vector_env import HCSDrivingVectorEnv
@@ -145,7 +147,7 @@ def test_ppo_through_the_adapter_gives_a_loadable_policy_of_raw_observations(tmp
     assert [p.samples for p in result.curve] == [1536, 3072]
     assert (tmp_path / "evaluations.csv").is_file() and (tmp_path / "evaluations.png").is_file()
     assert sorted(p.name for p in (tmp_path / "checkpoints").iterdir()) == ["0000002048"]
-    record = json.loads((tmp_path / POLICY_FILE).read_text())
+    record, _ = read_model_file(tmp_path / POLICY_FILE, POLICY_FORMAT, POLICY_FORMAT_VERSION)
     assert record["format_version"] == 1 and record["algo"] == "ppo" and record["action_repeat"] == 5
     assert record["env_config"]["time_limit_s"] == LIMIT["time_limit_s"]
     settings = record["training"]["settings"]  # the overrides, over the tuned defaults
@@ -267,21 +269,21 @@ def test_models_of_other_spaces_and_damaged_files_are_refused(tmp_path: Path) ->
     policy_dir.mkdir()
     pendulum.save(policy_dir / "model.zip")
     record = {
-        "format": POLICY_FORMAT,
-        "format_version": POLICY_FORMAT_VERSION,
+        "format": SB3_POLICY_FORMAT,
+        "format_version": SB3_POLICY_FORMAT_VERSION,
         "algo": "ppo",
         "action_repeat": 1,
         "normalization": state.save(policy_dir),
         "model_file": "model.zip",
     }
-    (policy_dir / POLICY_FILE).write_text(json.dumps(record))
+    (policy_dir / SB3_POLICY_RECORD).write_text(json.dumps(record))
     with pytest.raises(ValueError, match=r"model\.zip: the model's observation space"):
-        load_rl_policy(policy_dir)
-    (policy_dir / POLICY_FILE).write_text(json.dumps({**record, "format_version": 99}))
+        load_rl_policy(policy_dir, trust_pickle=True)
+    (policy_dir / SB3_POLICY_RECORD).write_text(json.dumps({**record, "format_version": 99}))
     with pytest.raises(ValueError, match="format version 99 is not supported"):
-        load_rl_policy(policy_dir)
-    (policy_dir / POLICY_FILE).write_text("{not json")
+        load_rl_policy(policy_dir, trust_pickle=True)
+    (policy_dir / SB3_POLICY_RECORD).write_text("{not json")
     with pytest.raises(ValueError, match=r"policy\.json: cannot read"):
-        load_rl_policy(policy_dir)
-    with pytest.raises(ValueError, match=r"policy\.json: cannot read"):
+        load_rl_policy(policy_dir, trust_pickle=True)
+    with pytest.raises(ValueError, match="missing: no such saved RL policy file"):
         load_rl_policy(tmp_path / "missing")

@@ -77,8 +77,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
             nargs="+",
             default=[],
             metavar="DIR",
-            help=f"{algo.upper()} policy directories to use",
+            help=f"{algo.upper()} policies to use (policy.npz or its directory)",
         )
+    parser.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="also load SB3 zips given above: they unpickle, which can run code (trusted files only)",
+    )
     parser.add_argument(
         "--recordings-dir",
         type=Path,
@@ -115,6 +120,8 @@ def command_line(args: argparse.Namespace) -> str:
         words += ["--recordings-dir", str(args.recordings_dir)]
     if args.retrain:
         words.append("--retrain")
+    if args.trust_pickle:
+        words.append("--trust-pickle")
     return shlex.join(words)
 
 
@@ -140,6 +147,7 @@ def run(args: argparse.Namespace) -> int:
             rl_models=rl_models,
             recordings_dir=args.recordings_dir,
             retrain=args.retrain,
+            trust_pickle=args.trust_pickle,
             progress=not args.quiet,
             command=command_line(args),
         )

@@ -67,6 +67,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--tensorboard", action="store_true", help="log to OUT/tensorboard")
     parser.add_argument("--overwrite", action="store_true", help="replace a policy already saved in OUT")
+    parser.add_argument(
+        "--save-sb3-zip",
+        action="store_true",
+        help="also write SB3's own zip (pickle; optimiser state, to continue training) beside each policy",
+    )
     add_quiet_argument(parser, "progress bar")
 
 
@@ -89,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
             tensorboard=args.tensorboard,
             progress=not args.quiet,
             overwrite=args.overwrite,
+            save_sb3_zip=args.save_sb3_zip,
         )
     except KeyboardInterrupt:
         print(f"interrupted: the checkpoints written so far are in {args.out}", file=sys.stderr)

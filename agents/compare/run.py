@@ -93,6 +93,7 @@ def compare(
     rl_models: Mapping[str, Sequence[ModelSource]] | None = None,
     recordings_dir: str | os.PathLike[str] | None = None,
     retrain: bool = False,
+    trust_pickle: bool = False,
     progress: bool = True,
     command: str = "agents.compare.compare(...)",
 ) -> ComparisonResult:
@@ -115,7 +116,8 @@ def compare(
     timesteps : RL samples per algorithm instead of the budget's (> 0).
     hcs_models, bc_models : given models instead of training: files (``DRIVER=PATH`` or ``PATH``,
         the driver read from the model) or loaded agents.
-    rl_models : algo -> given policy directories (or loaded :class:`agents.rl.RLPolicy`).
+    rl_models : algo -> given policy files or directories (or loaded :class:`agents.rl.RLPolicy`).
+    trust_pickle : also load given SB3 zips, which unpickle (run code) on load (trusted files only).
     retrain : train again even when the cache under ``out_dir`` holds a model.
     command : how the run was started, written into ``compare.md``.
     """
@@ -141,6 +143,10 @@ def compare(
     unknown = sorted(set(map(check_algorithm, rl_models)) - set(algos))
     if unknown:
         raise ValueError(f"models given for {unknown}, which are not among the RL algorithms {algos}")
+    given_rl = {
+        check_algorithm(a): given_rl_models(check_algorithm(a), specs, trust_pickle)
+        for a, specs in rl_models.items()
+    }
 
     from hcs_gym.similarity_study import load_driver_runs
 
@@ -155,9 +161,6 @@ def compare(
             )
     given = {"hcs": given_imitation_models("hcs", hcs_models, presets)}
     given["bc"] = given_imitation_models("bc", bc_models, presets)
-    given_rl = {
-        check_algorithm(a): given_rl_models(check_algorithm(a), specs) for a, specs in rl_models.items()
-    }
 
     out = Path(out_dir)
     cache = ModelCache(out, plan.name)

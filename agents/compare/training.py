@@ -147,18 +147,19 @@ def given_imitation_models(
     return found
 
 
-def given_rl_models(algo: str, specs: Sequence[ModelSource]) -> list[Entry]:
-    """The RL policies given for ``algo`` (policy directories or loaded :class:`agents.rl.RLPolicy`);
-    ValueError for a directory that does not load, whose spaces do not match HCSDriving-v0, or that
-    holds another algorithm."""
+def given_rl_models(algo: str, specs: Sequence[ModelSource], trust_pickle: bool = False) -> list[Entry]:
+    """The RL policies given for ``algo`` (policy files or directories, or loaded
+    :class:`agents.rl.RLPolicy`); ValueError for one that does not load, whose spaces do not match
+    HCSDriving-v0, that holds another algorithm, or an SB3 zip without ``trust_pickle``
+    (:func:`agents.rl.load_rl_policy`)."""
     from agents.rl import RLPolicy, load_rl_policy
 
     entries = []
     for spec in specs:
-        policy = load_rl_policy(spec) if isinstance(spec, str | os.PathLike) else spec
+        policy = load_rl_policy(spec, trust_pickle) if isinstance(spec, str | os.PathLike) else spec
         if not isinstance(policy, RLPolicy):
             raise ValueError(
-                f"an {algo.upper()} model must be a policy directory or an RLPolicy, got {spec!r}"
+                f"an {algo.upper()} model must be a policy file or directory or an RLPolicy, got {spec!r}"
             )
         found = policy.metadata.get("algo")
         if found != algo:
@@ -274,7 +275,7 @@ def rl_entry(algo: str, seed: int, budget: Budget, cache: ModelCache, retrain: b
     if the cached policy was trained with the settings ``train_rl`` would use now (else it is stale and
     retrained)."""
     from agents.rl import load_rl_policy, train_rl
-    from agents.rl.policy import POLICY_FILE
+    from agents.rl.policy_file import POLICY_FILE
     from agents.rl.training import resolve_settings
 
     directory = cache.rl(algo, budget.timesteps(algo), seed)

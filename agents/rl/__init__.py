@@ -6,11 +6,14 @@
 * :func:`load_rl_policy` / :class:`RLPolicy` (:mod:`agents.rl.policy`): a saved policy whose
   ``predict`` takes raw observations in physical units and returns physical actions, normalising,
   rescaling and holding actions itself, so it plugs into :mod:`hcs_gym.evaluation` like any policy;
-* :mod:`agents.rl.normalization`: the observation normalisation saved with it (npz + JSON);
+* :mod:`agents.rl.policy_file` and :mod:`agents.rl.network`: the pickle-free policy file
+  (``policy.npz``: the acting network's weights, its description, spaces, rescaling, normalisation);
+* :mod:`agents.rl.sb3_zip`: SB3-zip policy directories of earlier versions, loaded only when trusted;
+* :mod:`agents.rl.normalization`: the observation normalisation saved with it;
 * :mod:`agents.rl.held_out`: the held-out roads and the quick completion/speed check;
 * :mod:`agents.rl.curves`: the learning curve (CSV, PNG).
 
-SB3's ``model.zip`` contains pickled objects: load only policies you trust.
+Loading a policy file never runs its content; SB3 zips (pickle) load only with ``trust_pickle=True``.
 """
 
 from agents.rl.curves import EvalPoint, plot_curves, read_curve_csv

@@ -9,9 +9,10 @@ of three modes (``normalize_obs``):
   (``VecNormalize`` defaults: clip at 10 standard deviations);
 * ``"none"``: raw physical observations, rewards times ``reward_scale``.
 
-:class:`NormalizationState` holds the statistics; it is saved as ``normalization.npz`` (a model file
-of :mod:`hcs_gym.files`, format ``hcs-gym/rl-normalization``: the arrays) plus a JSON dict (flags,
-clips, epsilon) and applies ``VecNormalize``'s own formula,
+:class:`NormalizationState` holds the statistics; it is saved inside the policy file
+(:mod:`agents.rl.policy_file`: its arrays under ``normalization/``, its flags, clips and epsilon in the
+JSON header; earlier policy directories kept the arrays in ``normalization.npz``, a model file of
+:mod:`hcs_gym.files`, format ``hcs-gym/rl-normalization``) and applies ``VecNormalize``'s own formula,
 ``clip((obs - mean) / sqrt(var + epsilon), -clip_obs, clip_obs)`` cast to float32, so a loaded policy
 normalises raw observations exactly as training did.
 """
@@ -182,13 +183,10 @@ class NormalizationState:
         return np.clip(scaled, -self.clip_obs, self.clip_obs).astype(np.float32)
 
     # -- files -----------------------------------------------------------------------------------
-    def save(self, directory: Path) -> dict[str, Any]:
-        """Write ``normalization.npz`` into ``directory``; returns the JSON part (flags and scalars)."""
+    def to_parts(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """(JSON part: flags, clips, epsilon, gamma; arrays: the statistics, float64) for a model file."""
         arrays = {name: np.array(getattr(self, name), dtype=np.float64) for name in _ARRAYS}
-        write_model_file(
-            directory / NORMALIZATION_FILE, NORMALIZATION_FORMAT, NORMALIZATION_FORMAT_VERSION, {}, arrays
-        )
-        return {
+        meta = {
             "kind": self.kind,
             "norm_obs": self.norm_obs,
             "norm_reward": self.norm_reward,
@@ -197,14 +195,15 @@ class NormalizationState:
             "epsilon": self.epsilon,
             "gamma": self.gamma,
         }
+        return meta, arrays
 
     @classmethod
-    def load(cls, directory: Path, meta: dict[str, Any]) -> NormalizationState:
-        """Read what :meth:`save` wrote (ValueError naming the file if it is missing or damaged)."""
-        path = directory / NORMALIZATION_FILE
-        _, stored = read_model_file(
-            path, NORMALIZATION_FORMAT, NORMALIZATION_FORMAT_VERSION, what="normalisation", required=_ARRAYS
-        )
+    def from_parts(cls, meta: Any, stored: dict[str, np.ndarray], source: str) -> NormalizationState:
+        """The state :meth:`to_parts` described, read off ``source`` (ValueError naming it if the parts
+        are incomplete, of other shapes or not finite)."""
+        missing = [name for name in _ARRAYS if name not in stored]
+        if missing:
+            raise ValueError(f"{source}: damaged normalisation, missing {missing}")
         try:
             arrays = {name: np.asarray(stored[name], dtype=np.float64) for name in _ARRAYS}
             clips = {k: math.inf if meta[k] is None else float(meta[k]) for k in ("clip_obs", "clip_reward")}
@@ -220,11 +219,31 @@ class NormalizationState:
                 **{k: float(arrays[k]) for k in ("obs_count", "ret_mean", "ret_var", "ret_count")},
             )
         except (KeyError, TypeError, ValueError) as error:
-            raise ValueError(f"{path}: not a valid normalisation file ({error})") from error
+            raise ValueError(f"{source}: not a valid normalisation ({error})") from error
         for name in ("obs_mean", "obs_var"):
             values = getattr(state, name)
             if values.shape != (OBS_SIZE,) or not np.all(np.isfinite(values)):
-                raise ValueError(f"{path}: {name} must be {OBS_SIZE} finite values, got shape {values.shape}")
+                raise ValueError(
+                    f"{source}: {name} must be {OBS_SIZE} finite values, got shape {values.shape}"
+                )
         if np.any(state.obs_var + state.epsilon <= 0.0):
-            raise ValueError(f"{path}: obs_var + epsilon must be > 0")
+            raise ValueError(f"{source}: obs_var + epsilon must be > 0")
         return state
+
+    def save(self, directory: Path) -> dict[str, Any]:
+        """Write ``normalization.npz`` into ``directory`` (the file of hcs-gym's earlier SB3-zip policy
+        directories); returns the JSON part."""
+        meta, arrays = self.to_parts()
+        write_model_file(
+            directory / NORMALIZATION_FILE, NORMALIZATION_FORMAT, NORMALIZATION_FORMAT_VERSION, {}, arrays
+        )
+        return meta
+
+    @classmethod
+    def load(cls, directory: Path, meta: dict[str, Any]) -> NormalizationState:
+        """Read what :meth:`save` wrote (ValueError naming the file if it is missing or damaged)."""
+        path = directory / NORMALIZATION_FILE
+        _, stored = read_model_file(
+            path, NORMALIZATION_FORMAT, NORMALIZATION_FORMAT_VERSION, what="normalisation", required=_ARRAYS
+        )
+        return cls.from_parts(meta, stored, str(path))

@@ -13,9 +13,10 @@ rescaling and action hold included (:class:`~agents.rl.policy.RLPolicy`) - drive
 once at 50 Hz (:mod:`agents.rl.held_out`); the curve (completion rate, average speed, end reasons
 against samples and wall time) goes to ``evaluations.csv`` (rewritten at each check) and, at the end,
 to ``evaluations.png``; every ``checkpoint_every`` samples a complete policy directory goes to
-``checkpoints/<samples>/``; the final policy goes to ``out_dir`` itself (``policy.json``,
-``model.zip``, ``normalization.npz``). "Samples" are decisions: env steps of the rescaled,
-action-repeated env summed over cars (SB3's ``num_timesteps``).
+``checkpoints/<samples>/``; the final policy goes to ``out_dir`` itself (``policy.npz``, pickle-free,
+:mod:`agents.rl.policy_file`; with ``save_sb3_zip`` also SB3's own ``sb3_model.zip``, with the
+optimiser state and - for SAC/TD3 - the critics, to continue training). "Samples" are decisions: env
+steps of the rescaled, action-repeated env summed over cars (SB3's ``num_timesteps``).
 """
 
 from __future__ import annotations
@@ -44,8 +45,11 @@ from agents.rl.curves import (
     write_curve_csv,
 )
 from agents.rl.held_out import drive_roads, held_out_roads
+from agents.rl.network import algorithm_class
 from agents.rl.normalization import NormalizationState
-from agents.rl.policy import POLICY_FILE, RLPolicy, algorithm_class
+from agents.rl.policy import RLPolicy
+from agents.rl.policy_file import POLICY_FILE, SB3_ZIP_FILE
+from agents.rl.sb3_zip import SB3_POLICY_RECORD
 from agents.rl.settings import (
     DEFAULTS,
     AlgoSettings,
@@ -96,6 +100,7 @@ def train_rl(
     torch_threads: int = 1,
     max_train_wall_s: float | None = None,
     overwrite: bool = False,
+    save_sb3_zip: bool = False,
 ) -> TrainingResult:
     """Train ``algo`` ("ppo", "sac" or "td3") for ``timesteps`` samples and save it under ``out_dir``.
 
@@ -109,6 +114,8 @@ def train_rl(
     (1 is fastest for these small networks on a 2-core machine: the simulation and SB3's Python loop
     keep the other core busy). ``max_train_wall_s`` stops training early after that much training wall
     time (a safety net for benchmarks). ``overwrite`` allows replacing a policy already in ``out_dir``.
+``save_sb3_zip`` also writes SB3's zip (``sb3_model.zip``: pickle, load only your own) beside the final
+policy and each checkpoint, to continue training with SB3; off by default.
 
     Every argument is checked before anything is trained or written: an unknown algorithm, a budget
     <= 0, a bad count, normalisation, override or env option raise ValueError.
@@ -131,7 +138,7 @@ def train_rl(
         )
     env_kwargs.update(action_repeat=settings.action_repeat, lateral_penalty_mps=settings.lateral_penalty_mps)
     directory = Path(out_dir)
-    if (directory / POLICY_FILE).exists() and not overwrite:
+    if any((directory / name).exists() for name in (POLICY_FILE, SB3_POLICY_RECORD)) and not overwrite:
         raise ValueError(
             f"{directory} already holds a trained policy; choose another out_dir or pass overwrite"
         )
@@ -150,6 +157,7 @@ def train_rl(
         tensorboard=bool(tensorboard),
         progress=bool(progress),
         max_train_wall_s=max_train_wall_s,
+        save_sb3_zip=bool(save_sb3_zip),
     )
     previous_threads = torch.get_num_threads()
     torch.set_num_threads(torch_threads)
@@ -175,6 +183,7 @@ class _Plan:
     tensorboard: bool
     progress: bool
     max_train_wall_s: float | None
+    save_sb3_zip: bool
 
 
 def _run(plan: _Plan) -> TrainingResult:
@@ -203,7 +212,7 @@ def _run(plan: _Plan) -> TrainingResult:
         wall_s=wall_s,
         final_evaluation=asdict(monitor.curve[-1]) if monitor.curve else None,
     )
-    policy.save(plan.directory, record)
+    monitor.save(policy, plan.directory)
     if monitor.curve:
         plot_curves({plan.algo.upper(): monitor.curve}, plan.directory / CURVE_PLOT)
     env.close()
@@ -314,7 +323,7 @@ class _TrainingMonitor(BaseCallback):
             self._next_eval = _next_multiple(samples, self.plan.eval_every)
         if self._next_checkpoint is not None and samples >= self._next_checkpoint:
             paused = time.perf_counter()
-            self.snapshot().save(self.plan.directory / CHECKPOINT_DIR / f"{samples:010d}", self.record)
+            self.save(self.snapshot(), self.plan.directory / CHECKPOINT_DIR / f"{samples:010d}")
             self._pause_s += time.perf_counter() - paused
             self._next_checkpoint = _next_multiple(samples, self.plan.checkpoint_every)
         limit = self.plan.max_train_wall_s
@@ -322,6 +331,12 @@ class _TrainingMonitor(BaseCallback):
 
     def _on_training_end(self) -> None:
         self._bar.close()
+
+    def save(self, policy: RLPolicy, directory: Path) -> None:
+        """Write ``policy`` (with the training record) to ``directory``, and SB3's zip if asked for."""
+        policy.save(directory, self.record)
+        if self.plan.save_sb3_zip:
+            self.model.save(directory / SB3_ZIP_FILE)
 
     def snapshot(self) -> RLPolicy:
         """The current model as the policy it will be saved as (normalisation statistics copied)."""
