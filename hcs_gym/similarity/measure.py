@@ -228,7 +228,8 @@ class StochasticSimilarity:
 
     Args:
         frame: samples per frame k (16), 50 % overlap, full frames only.
-        codebook_size: LBG codewords 2^m (128).
+        codebook_size: LBG codewords 2^m (128), or ``"auto"`` (chosen from the reference groups at fit
+            time: :mod:`hcs_gym.similarity.codebook_size`; the choice is ``symboliser_.codebook_choice_``).
         n_states: HMM states (8).
         eps: smoothing floor of lambda-hat (1e-4).
         transforms: "fft"/"fwt" per trajectory dimension; default FFT for the 3 states, FWT for the rest.
@@ -237,13 +238,14 @@ class StochasticSimilarity:
 
     Fitted attributes: ``symboliser_``, ``settings_``, ``reference_symbols_`` (a :data:`SymbolGroup`),
     ``reference_fit_`` (:class:`HMMFit`), ``reference_model_`` (lambda-hat), ``reference_log_likelihood_``
-    (per-symbol log P(O_ref | lambda-hat_ref)).
+    (per-symbol log P(O_ref | lambda-hat_ref)); :meth:`similarity_matrix` keeps the symboliser it used in
+    ``matrix_symboliser_``.
     """
 
     def __init__(
         self,
         frame: int = 16,
-        codebook_size: int = 128,
+        codebook_size: int | str = 128,
         n_states: int = 8,
         eps: float = 1e-4,
         *,
@@ -272,8 +274,11 @@ class StochasticSimilarity:
         lbg_seed, hmm_seed = np.random.SeedSequence(seed_from(self.random_state)).generate_state(2)
         return int(lbg_seed), int(hmm_seed)
 
-    def _symboliser(self, reference: Any, lbg_seed: int) -> Symboliser:
-        return Symboliser(self.frame, self.codebook_size, self.transforms, lbg_seed).fit(reference)
+    def _symboliser(
+        self, reference: Any, lbg_seed: int, settings: HMMSettings, group_sizes: Sequence[int] | None = None
+    ) -> Symboliser:
+        symboliser = Symboliser(self.frame, self.codebook_size, self.transforms, lbg_seed)
+        return symboliser.fit(reference, group_sizes=group_sizes, hmm_settings=settings)
 
     def _settings(self, hmm_seed: int) -> HMMSettings:
         return HMMSettings(
@@ -283,9 +288,10 @@ class StochasticSimilarity:
     def fit(self, reference_trajectories: Any) -> StochasticSimilarity:
         """Fit scaling, codebook and reference HMM on the reference trajectories (one or a sequence)."""
         lbg_seed, hmm_seed = self._seeds()
-        symboliser = self._symboliser(reference_trajectories, lbg_seed)
+        settings = self._settings(hmm_seed)
+        symboliser = self._symboliser(reference_trajectories, lbg_seed, settings)
         group = symboliser.transform_group(reference_trajectories, "reference")
-        self._set_reference(symboliser, self._settings(hmm_seed), group)
+        self._set_reference(symboliser, settings, group)
         return self
 
     # -- files ---------------------------------------------------------------------------------------
@@ -453,9 +459,12 @@ class StochasticSimilarity:
             unknown = [name for name in reference_names if name not in groups]
             if not reference_names or unknown:
                 raise ValueError(f"reference_groups {list(reference_names)} must name groups among {labels}")
-            pooled = [t for name in reference_names for t in as_trajectory_group(groups[name], name)]
+            members = [as_trajectory_group(groups[name], name) for name in reference_names]
             lbg_seed, hmm_seed = self._seeds()
-            symboliser, settings = self._symboliser(pooled, lbg_seed), self._settings(hmm_seed)
+            settings = self._settings(hmm_seed)
+            pooled = [t for group in members for t in group]
+            symboliser = self._symboliser(pooled, lbg_seed, settings, [len(group) for group in members])
+        self.matrix_symboliser_ = symboliser
         symbols = [symboliser.transform_group(groups[name], name) for name in labels]
         sigma, per_symbol = similarity_of_groups(symbols, symboliser.n_symbols, settings, progress=verbose)
         matrix = SimilarityMatrix(labels, sigma, per_symbol, reference_names)

@@ -8,11 +8,12 @@ into a symbol sequence on that reference's scale: one symbol per full 16-sample 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hcs_gym.checks import NotFittedError
+from hcs_gym.similarity.codebook_size import CodebookChoice, choose_codebook_size
 from hcs_gym.similarity.features import (
     check_frame,
     check_transforms,
@@ -24,23 +25,28 @@ from hcs_gym.similarity.features import (
 from hcs_gym.similarity.trajectories import as_trajectory, as_trajectory_group
 from hcs_gym.similarity.vq import Codebook, lbg
 
+if TYPE_CHECKING:
+    from hcs_gym.similarity.measure import HMMSettings
+
 
 class Symboliser:
     """Trajectory -> symbols (features.py + vq.py), fitted on reference trajectories.
 
     Args:
         frame: samples per frame k (power of two), frames overlap by k / 2.
-        codebook_size: number of LBG codewords 2^m (the symbol alphabet).
+        codebook_size: number of LBG codewords 2^m (the symbol alphabet), or ``"auto"``: chosen from
+            the reference groups at fit time (:mod:`hcs_gym.similarity.codebook_size`).
         transforms: "fft" or "fwt" per dimension; default FFT for the first 3 (states), FWT for the rest.
         random_state: seed for the LBG split directions.
 
-    Fitted attributes: ``transforms_``, ``scale_`` (d,), ``codebook_`` (:class:`Codebook`).
+    Fitted attributes: ``transforms_``, ``scale_`` (d,), ``codebook_`` (:class:`Codebook`),
+    ``codebook_choice_`` (:class:`CodebookChoice` under ``"auto"``, else None).
     """
 
     def __init__(
         self,
         frame: int = 16,
-        codebook_size: int = 128,
+        codebook_size: int | str = 128,
         transforms: Sequence[str] | None = None,
         random_state: int | None = None,
     ) -> None:
@@ -76,8 +82,18 @@ class Symboliser:
             raise NotFittedError("this Symboliser is not fitted yet: call fit(reference_trajectories) first")
         return self.codebook_
 
-    def fit(self, reference: Any) -> Symboliser:
-        """Fit scale constants and codebook on one reference trajectory or a sequence of them."""
+    def fit(
+        self,
+        reference: Any,
+        *,
+        group_sizes: Sequence[int] | None = None,
+        hmm_settings: HMMSettings | None = None,
+    ) -> Symboliser:
+        """Fit scale constants and codebook on one reference trajectory or a sequence of them.
+
+        ``group_sizes`` (trajectories per reference group, in order; default one group) and
+        ``hmm_settings`` (required) serve ``codebook_size="auto"``.
+        """
         trajectories = as_trajectory_group(reference, "reference")
         n_dims = trajectories[0].shape[1]
         for i, trajectory in enumerate(trajectories):
@@ -89,8 +105,19 @@ class Symboliser:
         self.transforms_ = check_transforms(transforms, n_dims)
         psds = [psd_features(t, self.transforms_, self.frame) for t in trajectories]
         self.scale_ = psd_scale(np.concatenate(psds))
-        features = np.concatenate([scaled_features(p, self.scale_) for p in psds])
-        self.codebook_ = lbg(features, self.codebook_size, random_state=self.random_state)
+        pieces = [scaled_features(p, self.scale_) for p in psds]
+        size, self.codebook_choice_ = self.codebook_size, None
+        if size == "auto":
+            if hmm_settings is None:
+                raise ValueError('codebook_size="auto" needs the HMM settings of the measure (hmm_settings)')
+            bounds = np.cumsum([0, *(group_sizes or [len(pieces)])])
+            if bounds[-1] != len(pieces):
+                raise ValueError(f"group_sizes {list(group_sizes or [])} do not add up to {len(pieces)} trajectories")
+            groups = [pieces[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+            seed = 0 if self.random_state is None else int(self.random_state)
+            self.codebook_choice_ = choose_codebook_size(groups, hmm_settings=hmm_settings, random_state=seed)
+            size = self.codebook_choice_.size
+        self.codebook_ = lbg(np.concatenate(pieces), size, random_state=self.random_state)
         return self
 
     def features(self, trajectory: Any) -> np.ndarray:
