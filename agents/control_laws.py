@@ -32,7 +32,6 @@ import numpy as np
 
 from agents.scripted import DriverParams, HumanLikeDriver, LaneKeepingDriver, curvature_ahead, preview_points
 from hcs_gym.dynamics import DEFAULT_VEHICLE, VehicleParams
-from hcs_gym.similarity_study.people import CommandLog
 from hcs_gym.layout import (
     DT_S,
     FORCE_MAX_N,
@@ -42,6 +41,7 @@ from hcs_gym.layout import (
     OBS_V_ETA,
     STEER_LIMIT_RAD,
 )
+from hcs_gym.similarity_study.people import CommandLog
 
 
 def _single(observation: np.ndarray) -> np.ndarray:
@@ -97,7 +97,10 @@ class ControlLaw:
             state = self.initial_state(obs)
         command = self.command(obs, state)
         state.command = np.array(
-            [np.clip(command[0], -STEER_LIMIT_RAD, STEER_LIMIT_RAD), np.clip(command[1], FORCE_MIN_N, FORCE_MAX_N)]
+            [
+                np.clip(command[0], -STEER_LIMIT_RAD, STEER_LIMIT_RAD),
+                np.clip(command[1], FORCE_MIN_N, FORCE_MAX_N),
+            ]
         )
         state.steps += 1
         return state.command.astype(np.float32), state
@@ -109,12 +112,18 @@ class ControlLaw:
     def steady_steering(self, curvature: float, speed_mps: float) -> float:
         """Steady-state steering angle, rad, that drives ``curvature`` (1/m) at ``speed_mps``."""
         v = self.vehicle
-        return float(np.arctan(curvature * (v.wheelbase_m + v.understeer_gradient_s2pm * max(speed_mps, 0.0) ** 2)))
+        return float(
+            np.arctan(curvature * (v.wheelbase_m + v.understeer_gradient_s2pm * max(speed_mps, 0.0) ** 2))
+        )
 
-    def bend_speed(self, obs: np.ndarray, preferred_mps: float, lat_accel_mps2: float, decel_mps2: float) -> float:
+    def bend_speed(
+        self, obs: np.ndarray, preferred_mps: float, lat_accel_mps2: float, decel_mps2: float
+    ) -> float:
         """Speed, m/s, allowing every bend in the preview to be reached braking at ``decel_mps2``."""
         curvature, distance = curvature_ahead(preview_points(obs[None, :]))
-        reachable = np.sqrt(lat_accel_mps2 / np.maximum(np.abs(curvature[0]), 1e-9) + 2.0 * decel_mps2 * distance)
+        reachable = np.sqrt(
+            lat_accel_mps2 / np.maximum(np.abs(curvature[0]), 1e-9) + 2.0 * decel_mps2 * distance
+        )
         return float(min(preferred_mps, reachable.min()))
 
 
@@ -139,7 +148,9 @@ class PreviewParams:
 class PreviewDriver(ControlLaw):
     """Linear-quadratic preview steering and a PI speed law (module docstring)."""
 
-    def __init__(self, params: PreviewParams, seed: int = 0, vehicle: VehicleParams = DEFAULT_VEHICLE) -> None:
+    def __init__(
+        self, params: PreviewParams, seed: int = 0, vehicle: VehicleParams = DEFAULT_VEHICLE
+    ) -> None:
         super().__init__(seed, vehicle)
         self.params = params
 
@@ -203,11 +214,15 @@ class PredictiveDriver(ControlLaw):
         times = np.arange(1, 11) * (p.horizon_s / 10)
         cost = []
         for delta in candidates:
-            curvature = np.tan(delta) / (self.vehicle.wheelbase_m + self.vehicle.understeer_gradient_s2pm * speed**2)
+            curvature = np.tan(delta) / (
+                self.vehicle.wheelbase_m + self.vehicle.understeer_gradient_s2pm * speed**2
+            )
             arc = speed * times
             heading = curvature * arc
             x = np.where(abs(curvature) > 1e-9, np.sin(heading) / np.where(curvature == 0, 1, curvature), arc)
-            y = np.where(abs(curvature) > 1e-9, (1 - np.cos(heading)) / np.where(curvature == 0, 1, curvature), 0.0)
+            y = np.where(
+                abs(curvature) > 1e-9, (1 - np.cos(heading)) / np.where(curvature == 0, 1, curvature), 0.0
+            )
             error = y - np.interp(x, path_x, path_y)
             cost.append(float(error @ error) + p.change_penalty * (delta - state.command[0]) ** 2)
         steer = float(candidates[int(np.argmin(cost))]) + p.noise_rad * state.rng.standard_normal()
@@ -246,11 +261,15 @@ class KeyboardDriver(ControlLaw):
     held for ``|gap| / ramp_radps`` times a lognormal misjudgement, the steering ramping meanwhile.
     """
 
-    def __init__(self, params: KeyboardParams, seed: int = 0, vehicle: VehicleParams = DEFAULT_VEHICLE) -> None:
+    def __init__(
+        self, params: KeyboardParams, seed: int = 0, vehicle: VehicleParams = DEFAULT_VEHICLE
+    ) -> None:
         super().__init__(seed, vehicle)
         self.params = params
         self.aim = LaneKeepingDriver(
-            cruise_speed_mps=params.preferred_speed_mps, lookahead_time_s=params.lookahead_time_s, vehicle=vehicle
+            cruise_speed_mps=params.preferred_speed_mps,
+            lookahead_time_s=params.lookahead_time_s,
+            vehicle=vehicle,
         )
 
     def _reaction_steps(self, state: LawState) -> int:
@@ -316,7 +335,7 @@ def preview_people(seed: int, n: int = 6) -> list[Person]:
 
 
 def predictive_people(seed: int, n: int = 6) -> list[Person]:
-    """``n`` model-predictive people with horizon, replanning, steering step, pedals and speed from ``seed``."""
+    """``n`` model-predictive people: horizon, replanning, steering step, pedals and speed from ``seed``."""
     rng = np.random.default_rng(seed)
     people = []
     for i in range(n):

@@ -76,7 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="LBG codewords (default: the study's 512; the article's Table 3 used 128)",
+        help="LBG codewords (default: chosen from the references, 512 on the presets; the article used 128)",
     )
     add_seed_argument(parser, "seed of the codebook and HMM starts")
     add_out_argument(parser, "output directory", default=DEFAULT_OUT)

@@ -1,27 +1,24 @@
 """The codebook size chosen from the reference data alone: ``codebook_size="auto"``.
 
 How many LBG codewords (the HMMs' alphabet, eq. 12-14) tell drivers apart best depends on how much
-data each driver has: too few and different styles share symbols, too many and every HMM's emission
-matrix is estimated from a handful of frames per symbol, so sigma between two samples of the same
-driver falls toward sigma between different drivers. Held-out likelihood cannot choose it - it is not
-comparable across alphabet sizes - so the rule asks the question sigma is used for, on the references:
+data there is: too few and different styles share symbols, too many and every HMM's emission matrix
+is estimated from a handful of frames per symbol, so sigma between two samples of one driver falls
+toward sigma between different drivers. Held-out likelihood cannot choose it - it is not comparable
+across alphabet sizes.
 
-**Split-half self-identification** (:func:`choose_codebook_size`). Each reference group's pieces are cut
-into two halves by frames. For every candidate size 2^m the codebook is fitted on all reference
-frames (seed ``random_state``), one HMM on every half (the measure's settings), and sigma (eq. 14)
-between every two halves. A half is *identified* when its most similar other half is its own group's
-other half; a group *wins* when sigma between its halves exceeds sigma between either of them and any
-other group's half. The score of a size is identified halves + wins (out of 3 x groups).
+**The rule** (:data:`RULE`, :func:`choose_codebook_size`): the largest candidate size 2^m that keeps at
+least :data:`MIN_FRAMES_PER_CODEWORD` reference frames per codeword, and never more codewords than
+distinct reference frames (the smallest candidate when none qualifies). It needs no grouping, so one
+reference group (one driver) is chosen for the same way.
 
-**The choice** (:data:`RULE`): the largest candidate whose score is within :data:`PLATEAU` of the best
-score - the halves see half the data per group that the final measure sees, and the best size grows
-with the data per group, so the plateau is left toward its larger end - and which keeps at least
-:data:`MIN_FRAMES_PER_CODEWORD` reference frames per codeword. Never more codewords than distinct
-frames. A single reference group cannot identify itself: the fallback (:data:`FALLBACK_RULE`) is the
-largest candidate with :data:`FALLBACK_FRAMES_PER_CODEWORD` frames per codeword.
-
-The tuning populations that fixed these constants and the held-out ones that tested them are listed
-in docs/similarity.md ("Choosing the codebook size", "Test populations").
+**Split-half self-identification** (:func:`self_identification_scores`) was the first candidate rule:
+cut each reference group into two halves, fit the codebook on all references and one HMM per half,
+and count the halves whose most similar half is their own group's other half, and the groups whose
+halves beat every other group's. On the tuning populations it rose with the codebook size up to the
+largest candidate while the split-half protocol on the same logs peaked at 64-128 codewords; it is
+kept as a diagnostic (``experiments/similarity_people.py`` prints it). The tuning populations that fixed
+:data:`MIN_FRAMES_PER_CODEWORD` and the held-out ones that tested it are listed in docs/similarity.md
+("Choosing the codebook size", "Test populations").
 """
 
 from __future__ import annotations
@@ -39,14 +36,9 @@ if TYPE_CHECKING:
 
 DEFAULT_CANDIDATES = (16, 32, 64, 128, 256, 512)
 """Codebook sizes the rule chooses among."""
-PLATEAU = 1
-"""Scores this close to the best (in identified halves + wins) count as the best."""
-MIN_FRAMES_PER_CODEWORD = 8.0
-"""Fewest reference frames per codeword of a chosen size."""
-FALLBACK_FRAMES_PER_CODEWORD = 16.0
-"""Frames per codeword of the one-group fallback."""
-RULE = "split-half self-identification"
-FALLBACK_RULE = "frames per codeword (one reference group)"
+MIN_FRAMES_PER_CODEWORD = 12.0
+"""Fewest reference frames per codeword of the chosen size (tuning: docs/similarity.md)."""
+RULE = f"largest size with >= {MIN_FRAMES_PER_CODEWORD:g} reference frames per codeword"
 
 
 @dataclass(frozen=True)
@@ -55,9 +47,9 @@ class CodebookChoice:
 
     Attributes:
         size: the chosen number of codewords.
-        rule: the rule that chose it (:data:`RULE` or :data:`FALLBACK_RULE`).
-        candidates: the sizes considered (at most the distinct frames).
-        scores: per candidate, identified halves + wins (NaN under the fallback).
+        rule: the rule that chose it (:data:`RULE`).
+        candidates: the sizes considered (at most the distinct frames, or the smallest candidate).
+        scores: per candidate, reference frames per codeword (the rule's criterion).
         n_frames: reference frames the codebook is fitted on.
     """
 
@@ -78,15 +70,15 @@ def check_candidates(candidates: Sequence[int]) -> tuple[int, ...]:
 
 
 def split_group(pieces: Sequence[np.ndarray]) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """(first half, second half) of a group's pieces, cut by frames (a piece may be cut); empty parts go."""
-    middle = sum(len(p) for p in pieces) // 2
-    first, second, seen = [], [], 0
+    """(first half, second half) of a group's pieces by frames: whole pieces, each in time order to the
+    half with fewer frames so far, so the halves share no stretch of driving; one piece is cut in two."""
+    if len(pieces) == 1:
+        middle = len(pieces[0]) // 2
+        return [pieces[0][:middle]] if middle else [], [pieces[0][middle:]]
+    halves: tuple[list[np.ndarray], list[np.ndarray]] = ([], [])
     for piece in pieces:
-        cut = int(np.clip(middle - seen, 0, len(piece)))
-        first.append(piece[:cut])
-        second.append(piece[cut:])
-        seen += len(piece)
-    return [p for p in first if len(p)], [p for p in second if len(p)]
+        halves[int(sum(map(len, halves[1])) < sum(map(len, halves[0])))].append(piece)
+    return halves
 
 
 def log_sigma(per_symbol: np.ndarray) -> np.ndarray:
@@ -109,20 +101,14 @@ def self_identification(log_sig: np.ndarray) -> tuple[int, int]:
     return identified, wins
 
 
-def _score(halves: list[list[np.ndarray]], pooled: np.ndarray, size: int, settings: HMMSettings, seed: int) -> int:
-    """Identified halves + wins with a ``size``-word codebook fitted on ``pooled``."""
-    codebook = lbg(pooled, size, random_state=seed)
-    groups = []
-    for half in halves:
-        symbols = [codebook.quantise(piece) for piece in half]
-        groups.append((np.concatenate(symbols), np.array([len(s) for s in symbols], dtype=np.int64)))
-    models = [settings.fit(group, codebook.size)[1] for group in groups]
-    per_symbol = np.array(
-        [[model.log_likelihood(*group) / group[0].shape[0] for model in models] for group in groups]
-    )
-    with np.errstate(invalid="ignore"):
-        identified, wins = self_identification(log_sigma(per_symbol))
-    return identified + wins
+def _check_features(features: Sequence[Sequence[np.ndarray]]) -> list[list[np.ndarray]]:
+    if not features or any(len(group) == 0 for group in features):
+        raise ValueError("the codebook size needs at least one reference group, each with pieces")
+    groups = [[np.asarray(p, dtype=np.float64) for p in group] for group in features]
+    shapes = [p.shape for group in groups for p in group]
+    if any(len(shape) != 2 or shape[1] != shapes[0][1] or shape[0] == 0 for shape in shapes):
+        raise ValueError(f"feature pieces must be non-empty (n_frames, dim) arrays of one dim, got {shapes}")
+    return groups
 
 
 def choose_codebook_size(
@@ -132,32 +118,57 @@ def choose_codebook_size(
     random_state: int,
     candidates: Sequence[int] = DEFAULT_CANDIDATES,
 ) -> CodebookChoice:
-    """The codebook size for reference groups by the rule of the module docstring.
+    """The codebook size for reference groups by :data:`RULE` (module docstring).
 
     Args:
         features: ``features[g][p]`` - the scaled PSD feature vectors (n_frames, dim) of piece p of
             reference group g (:meth:`hcs_gym.similarity.Symboliser.features`).
-        hmm_settings: how the HMMs of the measure are fitted (:class:`~hcs_gym.similarity.HMMSettings`).
-        random_state: seed of the LBG splits (the measure's).
-        candidates: sizes to choose among, powers of two.
+        hmm_settings: how the measure's HMMs are fitted (part of the interface; the rule needs only
+            the frame counts).
+        random_state: seed of the measure's LBG splits (likewise).
+        candidates: sizes to choose among, powers of two >= 2.
     """
     sizes = check_candidates(candidates)
-    if not features or any(not group for group in features):
-        raise ValueError("choose_codebook_size needs at least one reference group, each with pieces")
-    pieces = [np.asarray(p, dtype=np.float64) for group in features for p in group]
-    if any(p.ndim != 2 or p.shape[1] != pieces[0].shape[1] for p in pieces):
-        raise ValueError(f"feature pieces must be (n_frames, dim) arrays of one dim, got {[p.shape for p in pieces]}")
-    pooled = np.concatenate(pieces)
+    pooled = np.concatenate([p for group in _check_features(features) for p in group])
     n_frames = pooled.shape[0]
     distinct = np.unique(pooled, axis=0).shape[0]
-    usable = tuple(s for s in sizes if s <= distinct) or (max(1 << (distinct.bit_length() - 1), 1),)
-    halves = [split_group(group) for group in features]
-    if len(features) < 2 or any(not a or not b for a, b in halves):
-        fitting = [s for s in usable if n_frames / s >= FALLBACK_FRAMES_PER_CODEWORD] or [usable[0]]
-        return CodebookChoice(max(fitting), FALLBACK_RULE, usable, (float("nan"),) * len(usable), n_frames)
+    usable = tuple(s for s in sizes if s <= distinct) or sizes[:1]
+    per_codeword = tuple(n_frames / s for s in usable)
+    fitting = [s for s, f in zip(usable, per_codeword, strict=True) if f >= MIN_FRAMES_PER_CODEWORD]
+    return CodebookChoice(max(fitting or usable[:1]), RULE, usable, per_codeword, n_frames)
+
+
+def self_identification_scores(
+    features: Sequence[Sequence[np.ndarray]],
+    *,
+    hmm_settings: HMMSettings,
+    random_state: int,
+    candidates: Sequence[int] = DEFAULT_CANDIDATES,
+) -> dict[int, tuple[int, int]]:
+    """Split-half self-identification of >= 2 reference groups (module docstring): candidate size ->
+    (identified halves of 2G, winning groups of G); the codebook fitted on all reference frames."""
+    groups = _check_features(features)
+    halves = [split_group(group) for group in groups]
+    if len(groups) < 2 or any(not a or not b for a, b in halves):
+        raise ValueError("self-identification needs two or more reference groups of two frames or more")
     flat = [half for pair in halves for half in pair]
-    scores = tuple(float(_score(flat, pooled, size, hmm_settings, random_state)) for size in usable)
-    best = max(scores)
-    near = [s for s, score in zip(usable, scores, strict=True) if score >= best - PLATEAU]
-    dense = [s for s in near if n_frames / s >= MIN_FRAMES_PER_CODEWORD] or [min(near)]
-    return CodebookChoice(max(dense), RULE, usable, scores, n_frames)
+    pooled = np.concatenate([p for group in groups for p in group])
+    out = {}
+    for size in check_candidates(candidates):
+        codebook = lbg(pooled, size, random_state=random_state)
+        symbol_groups = []
+        for half in flat:
+            symbols = [codebook.quantise(piece) for piece in half]
+            symbol_groups.append(
+                (np.concatenate(symbols), np.array([len(s) for s in symbols], dtype=np.int64))
+            )
+        models = [hmm_settings.fit(group, codebook.size)[1] for group in symbol_groups]
+        per_symbol = np.array(
+            [
+                [model.log_likelihood(*group) / group[0].shape[0] for model in models]
+                for group in symbol_groups
+            ]
+        )
+        with np.errstate(invalid="ignore"):
+            out[size] = self_identification(log_sigma(per_symbol))
+    return out

@@ -8,12 +8,13 @@ into a symbol sequence on that reference's scale: one symbol per full 16-sample 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import pairwise
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hcs_gym.checks import NotFittedError
-from hcs_gym.similarity.codebook_size import CodebookChoice, choose_codebook_size
+from hcs_gym.similarity.codebook_size import choose_codebook_size
 from hcs_gym.similarity.features import (
     check_frame,
     check_transforms,
@@ -112,8 +113,8 @@ class Symboliser:
                 raise ValueError('codebook_size="auto" needs the HMM settings of the measure (hmm_settings)')
             bounds = np.cumsum([0, *(group_sizes or [len(pieces)])])
             if bounds[-1] != len(pieces):
-                raise ValueError(f"group_sizes {list(group_sizes or [])} do not add up to {len(pieces)} trajectories")
-            groups = [pieces[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+                raise ValueError(f"group_sizes {list(group_sizes or [])} do not add up to {len(pieces)} runs")
+            groups = [pieces[a:b] for a, b in pairwise(bounds)]
             seed = 0 if self.random_state is None else int(self.random_state)
             self.codebook_choice_ = choose_codebook_size(groups, hmm_settings=hmm_settings, random_state=seed)
             size = self.codebook_choice_.size

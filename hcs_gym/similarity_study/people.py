@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -64,7 +65,7 @@ def split_at_gaps(times_s: np.ndarray, max_gap_s: float = MAX_GAP_S) -> list[sli
     """Slices of the samples between gaps longer than ``max_gap_s``."""
     cuts = np.flatnonzero(np.diff(times_s) > max_gap_s) + 1
     bounds = [0, *cuts.tolist(), len(times_s)]
-    return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+    return [slice(a, b) for a, b in pairwise(bounds)]
 
 
 def resample_hold(times_s: np.ndarray, values: np.ndarray, rate_hz: float = RATE_HZ) -> np.ndarray:
@@ -76,10 +77,14 @@ def resample_hold(times_s: np.ndarray, values: np.ndarray, rate_hz: float = RATE
 
 def log_pieces(log: CommandLog, max_gap_s: float = MAX_GAP_S, rate_hz: float = RATE_HZ) -> list[np.ndarray]:
     """The log's pieces between gaps, each resampled to ``rate_hz``: (T_i, channels) arrays."""
-    return [resample_hold(log.times_s[s], log.commands[s], rate_hz) for s in split_at_gaps(log.times_s, max_gap_s)]
+    return [
+        resample_hold(log.times_s[s], log.commands[s], rate_hz) for s in split_at_gaps(log.times_s, max_gap_s)
+    ]
 
 
-def split_halves(pieces: Sequence[np.ndarray], min_samples: int = 16) -> tuple[list[np.ndarray], list[np.ndarray]]:
+def split_halves(
+    pieces: Sequence[np.ndarray], min_samples: int = 16
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """(first half, second half) of the pieces' samples in order, cut by samples (a piece may be cut);
     pieces shorter than ``min_samples`` are dropped. ValueError when a half is left empty."""
     lengths = np.array([len(p) for p in pieces])
@@ -92,7 +97,9 @@ def split_halves(pieces: Sequence[np.ndarray], min_samples: int = 16) -> tuple[l
         seen += len(piece)
     halves = ([p for p in first if len(p) >= min_samples], [p for p in second if len(p) >= min_samples])
     if not halves[0] or not halves[1]:
-        raise ValueError(f"a half has no piece of {min_samples} samples or more (pieces of {lengths.tolist()})")
+        raise ValueError(
+            f"a half has no piece of {min_samples} samples or more (pieces of {lengths.tolist()})"
+        )
     return halves
 
 

@@ -14,8 +14,10 @@ runs of the *recorded* groups together and used for every cell, one HMM per grou
   with another driver's model (the fidelity targets: own >= 0.9 x ceiling, other <= 0.1).
 
 Study settings (:func:`study_similarity`): the article's method - 16-sample frames, 50 % overlap,
-FFT for the states and FWT for the commands, eps = 1e-4, 8-state HMMs, 3 restarts - with a 512-word
-codebook instead of the article's 128. The article's Table 3 quantised two drivers (and their models)
+FFT for the states and FWT for the commands, eps = 1e-4, 8-state HMMs, 3 restarts - with the codebook
+size chosen from the references (``codebook_size="auto"``, :mod:`hcs_gym.similarity.codebook_size`:
+the largest size with >= 12 reference frames per codeword) instead of the article's 128. On the
+shipped presets it chooses 512. The article's Table 3 quantised two drivers (and their models)
 with 128 codewords, about 64 per driver; pooling five drivers leaves 26 each, too few to keep apart
 the matched pair tom/tim, whose speed, steering and force distributions agree and whose difference
 lies in the timing and granularity of their corrections. Classifying the 15 held-out shipped runs
@@ -36,8 +38,8 @@ from hcs_gym.evaluation.table import Table
 from hcs_gym.similarity import SimilarityMatrix, StochasticSimilarity, n_full_frames
 from hcs_gym.similarity_study.runs import Run, RunGroups, check_same_step
 
-STUDY_CODEBOOK_SIZE = 512
-"""Codewords of the study's quantiser (module docstring)."""
+STUDY_CODEBOOK_SIZE = "auto"
+"""Codewords of the study's quantiser: chosen from the references at fit time (module docstring)."""
 STUDY_RANDOM_STATE = 0
 """Seed of the study's LBG splits and HMM starts."""
 
