@@ -41,8 +41,9 @@ RULES = ("auto", 32, 128, 512)
 
 
 def population_logs(name: str) -> list[CommandLog]:
-    """The simulated logs of a population; log seeds differ between populations (other durations)."""
-    offset = 100 * list(POPULATIONS).index(name)
+    """The simulated logs of a population: person k's log seed is k + 1 in a tuning population (the
+    logs the rule was tuned on), 100 i + k + 1 in held-out population i (other durations)."""
+    offset = 0 if POPULATIONS[name][0] == "tuning" else 100 * list(POPULATIONS).index(name)
     return [drive_log(person, seed=offset + k + 1) for k, person in enumerate(population(name))]
 
 
