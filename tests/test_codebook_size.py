@@ -52,6 +52,7 @@ def test_deterministic_and_one_group_falls_back_to_the_same_rule() -> None:
     assert first == choose_codebook_size(features, hmm_settings=SETTINGS, random_state=3)
     one = choose_codebook_size([[p for g in features for p in g]], hmm_settings=SETTINGS, random_state=3)
     assert one.size == first.size == 128
+    assert choose_codebook_size([np.concatenate(g) for g in features]) == first  # a group as one array
 
 
 def test_bad_candidates_and_features_are_named() -> None:

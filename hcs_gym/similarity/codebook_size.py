@@ -104,7 +104,10 @@ def self_identification(log_sig: np.ndarray) -> tuple[int, int]:
 def _check_features(features: Sequence[Sequence[np.ndarray]]) -> list[list[np.ndarray]]:
     if not features or any(len(group) == 0 for group in features):
         raise ValueError("the codebook size needs at least one reference group, each with pieces")
-    groups = [[np.asarray(p, dtype=np.float64) for p in group] for group in features]
+    groups = [
+        [group] if isinstance(group, np.ndarray) and group.ndim == 2 else list(group) for group in features
+    ]
+    groups = [[np.asarray(p, dtype=np.float64) for p in group] for group in groups]
     shapes = [p.shape for group in groups for p in group]
     if any(len(shape) != 2 or shape[1] != shapes[0][1] or shape[0] == 0 for shape in shapes):
         raise ValueError(f"feature pieces must be non-empty (n_frames, dim) arrays of one dim, got {shapes}")
@@ -114,15 +117,16 @@ def _check_features(features: Sequence[Sequence[np.ndarray]]) -> list[list[np.nd
 def choose_codebook_size(
     features: Sequence[Sequence[np.ndarray]],
     *,
-    hmm_settings: HMMSettings,
-    random_state: int,
+    hmm_settings: HMMSettings | None = None,
+    random_state: int | None = None,
     candidates: Sequence[int] = DEFAULT_CANDIDATES,
 ) -> CodebookChoice:
     """The codebook size for reference groups by :data:`RULE` (module docstring).
 
     Args:
         features: ``features[g][p]`` - the scaled PSD feature vectors (n_frames, dim) of piece p of
-            reference group g (:meth:`hcs_gym.similarity.Symboliser.features`).
+            reference group g (:meth:`hcs_gym.similarity.Symboliser.features`); a group may also be
+            one (n_frames, dim) array.
         hmm_settings: how the measure's HMMs are fitted (part of the interface; the rule needs only
             the frame counts).
         random_state: seed of the measure's LBG splits (likewise).
