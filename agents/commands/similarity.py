@@ -80,7 +80,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="LBG codewords (default: the study's 512; the article's Table 3 used 128)",
+        help="LBG codewords (default: chosen from the references, 512 on the presets; the article used 128)",
     )
     measure = parser.add_mutually_exclusive_group()
     measure.add_argument(

@@ -271,7 +271,8 @@ class StochasticSimilarity:
     Fitted attributes: ``symboliser_`` (with ``channels_``, ``sample_period_s_``, ``codebook_size_``,
     ``n_skipped_``), ``settings_``, ``reference_symbols_`` (a :data:`SymbolGroup`),
     ``reference_fit_`` (:class:`HMMFit`), ``reference_model_`` (lambda-hat), ``reference_log_likelihood_``
-    (per-symbol log P(O_ref | lambda-hat_ref)).
+    (per-symbol log P(O_ref | lambda-hat_ref)); :meth:`similarity_matrix` keeps the symboliser it used in
+    ``matrix_symboliser_``.
     """
 
     def __init__(
@@ -537,6 +538,7 @@ class StochasticSimilarity:
             lbg_seed, hmm_seed = self._seeds()
             symboliser, settings = self._symboliser(lbg_seed), self._settings(hmm_seed)
             symboliser.fit({name: groups[name] for name in reference_names})
+        self.matrix_symboliser_ = symboliser
         symbols = [
             check_group(symboliser.transform_group(groups[name], name), symboliser.n_symbols, name)
             for name in labels

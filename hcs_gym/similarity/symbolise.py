@@ -86,7 +86,8 @@ class Symboliser:
 
     Fitted attributes: ``channels_``, ``transforms_``, ``sample_period_s_``, ``scale_`` (d,),
     ``codebook_`` (:class:`Codebook`), ``codebook_size_`` (codewords in it: fewer than asked for when
-    the reference has fewer distinct frames), ``n_skipped_`` (reference pieces skipped).
+    the reference has fewer distinct frames), ``n_skipped_`` (reference pieces skipped),
+    ``codebook_choice_`` (:class:`~hcs_gym.similarity.codebook_size.CodebookChoice` under "auto", else None).
     """
 
     def __init__(
@@ -243,13 +244,14 @@ class Symboliser:
                 "the reference's frames all have the same spectrum (PSDs are blind to sign; one codeword): "
                 "sigma would be 1 for anything"
             )
-        size = self.codebook_size
+        size, self.codebook_choice_ = self.codebook_size, None
         if size == "auto":
             by_group = [
                 np.concatenate([f for f, i in zip(features, kept, strict=True) if group_of[i] == group])
                 for group in dict.fromkeys(group_of[i] for i in kept)
             ]
-            size = choose_codebook_size(by_group, random_state=self.random_state)
+            self.codebook_choice_ = choose_codebook_size(by_group)
+            size = self.codebook_choice_.size
         codebook = lbg(vectors, size, random_state=self.random_state)
         self.channels_, self.transforms_, self.sample_period_s_ = channels, transforms, period
         self.scale_, self.codebook_, self.codebook_size_ = scale, codebook, codebook.size
