@@ -25,6 +25,7 @@ from hcs_gym.recording.shipped import shipped_dataset
 from hcs_gym.reporting import machine_line, markdown_table, script_parser
 from hcs_gym.similarity import Symboliser
 from hcs_gym.similarity.codebook_size import choose_codebook_size, self_identification_scores
+from hcs_gym.similarity.measure import HMMSettings
 from hcs_gym.similarity_study import load_driver_runs
 from hcs_gym.similarity_study.classification import classify_by_similarity
 from hcs_gym.similarity_study.people import (
@@ -112,7 +113,7 @@ def main() -> int:
             print(rows[-1], flush=True)
         if args.self_identification and POPULATIONS[name][0] == "tuning":
             features = half_features(logs)
-            scores = self_identification_scores(features)
+            scores = self_identification_scores(features, hmm_settings=HMMSettings(), random_state=0)
             diagnostics.append([name, *(f"{a}+{b}" for a, b in scores.values())])
     correct, size, cost = presets_classification()
     print()

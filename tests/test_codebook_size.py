@@ -74,10 +74,10 @@ def test_split_group_keeps_whole_pieces_and_cuts_a_single_one() -> None:
 
 def test_self_identification_of_distinct_groups() -> None:
     features = [[10.0 * g + np.random.default_rng(g).normal(size=(200, 4))] for g in range(3)]
-    scores = self_identification_scores(features, candidates=[4, 8])
+    scores = self_identification_scores(features, hmm_settings=SETTINGS, random_state=0, candidates=[4, 8])
     assert scores == {4: (6, 3), 8: (6, 3)}
     with pytest.raises(ValueError, match="two or more reference groups"):
-        self_identification_scores(features[:1])
+        self_identification_scores(features[:1], hmm_settings=SETTINGS, random_state=0)
 
 
 def test_auto_in_the_measure_reports_the_size_it_chose() -> None:
@@ -93,8 +93,10 @@ def test_auto_in_the_measure_reports_the_size_it_chose() -> None:
     assert similarity.matrix_symboliser_.codebook_choice_.n_frames == choice.n_frames
     assert matrix.sigma.shape == (2, 2)
     assert (
-        StochasticSimilarity(codebook_size=8, random_state=0).fit(runs[0]).symboliser_.codebook_choice_
+        StochasticSimilarity(codebook_size=8, transforms=("fwt", "fwt"), random_state=0)
+        .fit(runs[0])
+        .symboliser_.codebook_choice_
         is None
     )
-    with pytest.raises(ValueError, match="needs the HMM settings"):
-        Symboliser(codebook_size="auto", transforms=("fwt", "fwt")).fit(runs)
+    symboliser = Symboliser(codebook_size="auto", transforms=("fwt", "fwt")).fit(runs)
+    assert symboliser.codebook_choice_ == choice

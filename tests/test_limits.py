@@ -215,9 +215,9 @@ def test_bc_model_layers_and_values_are_checked_before_the_network_is_built(tmp_
 def test_similarity_codebook_and_scale_are_checked_against_the_header(tmp_path: Path) -> None:
     rng = np.random.default_rng(0)
     reference = np.cumsum(rng.normal(size=(640, 3)), axis=0)
-    similarity = StochasticSimilarity(codebook_size=4, n_states=2, random_state=0, n_restarts=1).fit(
-        reference
-    )
+    similarity = StochasticSimilarity(
+        codebook_size=4, n_states=2, random_state=0, n_restarts=1, channels=("state",) * 3
+    ).fit(reference)
     path = similarity.save(tmp_path / "sim.npz")
     assert StochasticSimilarity.load(path).score(reference) == pytest.approx(1.0)
     codewords = np.load(path)["codewords"]

@@ -100,7 +100,7 @@ def test_codebook_holds_distinct_codewords_only():
     codewords = symboliser.codebook_.codewords
     assert symboliser.codebook_size_ == 24 == np.unique(codewords, axis=0).shape[0] == codewords.shape[0]
     auto = Symboliser(codebook_size="auto", random_state=0).fit(short)
-    assert auto.codebook_size_ == 16 == choose_codebook_size([auto.features(short)])
+    assert auto.codebook_size_ == 16 == choose_codebook_size([auto.features(short)]).size
 
 
 def test_similarity_matrix_writes_no_file_unless_asked(fitted, calm, tmp_path, monkeypatch):
