@@ -3,6 +3,7 @@ episode leaves the others usable (hcs_gym.recording.schema / manifest / storage 
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import hashlib
 import inspect
@@ -522,3 +523,26 @@ def test_check_env_spec_is_the_one_check(dataset):
     check_env_spec(meta, "fine")
     with pytest.raises(ValueError, match=r"^mine: env_kwargs\['speed_mps'\]"):
         check_env_spec(dataclasses.replace(meta, env_kwargs={**meta.env_kwargs, "speed_mps": [1]}), "mine")
+
+
+def test_commands_skip_damaged_episodes_only_when_asked(dataset, capsys):
+    """``--skip-damaged`` (replay, train, train-bc, similarity): the intact episodes, the damaged named."""
+    _truncate(dataset, 1)
+    assert cli_main(["replay", str(dataset)]) == 2
+    assert "episode_00001.hdf5" in capsys.readouterr().err
+    with pytest.warns(UserWarning, match=r"episode_00001.hdf5: episode 1 is damaged"):
+        assert cli_main(["replay", "--skip-damaged", str(dataset)]) == 0
+    rows = capsys.readouterr().out.splitlines()[1:]
+    replayed = [line.split()[0] for line in rows if line[:7].strip().isdigit()]
+    assert replayed == ["0", "2"]
+    for command in ("train", "train-bc", "similarity"):
+        help_text = cli_main_help(command)
+        assert "--skip-damaged" in help_text, command
+
+
+def cli_main_help(command: str) -> str:
+    from agents.cli import build_parser
+
+    parser = build_parser()
+    subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return subparsers.choices[command].format_help()

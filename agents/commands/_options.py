@@ -93,6 +93,17 @@ def add_out_argument(
 def add_recordings_argument(parser: argparse.ArgumentParser, help: str) -> None:
     """``--recordings PATH [PATH ...]``: the dataset directories a command reads (required)."""
     parser.add_argument("--recordings", type=Path, nargs="+", required=True, metavar="PATH", help=help)
+    add_skip_damaged_argument(parser)
+
+
+def add_skip_damaged_argument(parser: argparse.ArgumentParser) -> None:
+    """``--skip-damaged``: load the intact episodes of a dataset, naming the damaged ones, instead of
+    refusing the whole dataset (hcs_gym.recording.load's skip_damaged)."""
+    parser.add_argument(
+        "--skip-damaged",
+        action="store_true",
+        help="leave out damaged episodes (each named in a warning) instead of refusing the dataset",
+    )
 
 
 def add_road_arguments(

@@ -8,7 +8,7 @@ from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from agents.commands._options import VIEWER_KEYS_HELP
+from agents.commands._options import VIEWER_KEYS_HELP, add_skip_damaged_argument
 
 if TYPE_CHECKING:
     from hcs_gym.recording.replayer import ReplayReport
@@ -27,6 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="replay only episode K, repeatable (default: all)",
     )
     parser.add_argument("--render", action="store_true", help="show the replay in the window, in real time")
+    add_skip_damaged_argument(parser)
     parser.epilog = (
         f"Keys in the window: {VIEWER_KEYS_HELP}; closing the window or Ctrl-C ends too, and the episodes "
         "replayed so far are reported."
@@ -37,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     from hcs_gym.recording import load
 
     try:
-        episodes = load(args.path, args.episode)
+        episodes = load(args.path, args.episode, skip_damaged=args.skip_damaged)
     except IndexError as error:  # an --episode the dataset does not hold: a bad argument
         raise ValueError(str(error)) from error
     if not episodes:

@@ -158,8 +158,9 @@ def run(args: argparse.Namespace) -> int:
     check_writable_dir(args.out, "--out")
     save_to = None if args.save_measure is None else measure_path(args.save_measure)
     saved = None if args.measure is None else StochasticSimilarity.load(args.measure)
-    references = load_driver_runs(args.recordings)
-    held_out = None if args.held_out is None else load_driver_runs(args.held_out)
+    skip = args.skip_damaged
+    references = load_driver_runs(args.recordings, skip_damaged=skip)
+    held_out = None if args.held_out is None else load_driver_runs(args.held_out, skip_damaged=skip)
     rollouts = None
     if args.models:
         rollouts = model_rollouts(

@@ -44,8 +44,9 @@ def fit_and_save(agent: Any, args: argparse.Namespace) -> None:
 
     if args.dagger_rounds < 0:
         raise ValueError(f"--dagger-rounds must be >= 0, got {args.dagger_rounds}")
-    episodes = load_episodes(args.recordings)
-    validation = None if args.validation is None else load_episodes(args.validation)
+    skip = args.skip_damaged
+    episodes = load_episodes(args.recordings, skip_damaged=skip)
+    validation = None if args.validation is None else load_episodes(args.validation, skip_damaged=skip)
     if args.dagger_rounds:
         dagger(agent, expert_for(episodes), episodes, args.dagger_rounds, validation)
     else:

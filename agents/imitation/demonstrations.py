@@ -20,9 +20,12 @@ from hcs_gym.representation import EpisodeLike, InputRepresentation
 EpisodeSource = EpisodeLike | str | os.PathLike[str]
 
 
-def load_episodes(sources: EpisodeSource | Iterable[EpisodeSource]) -> list[EpisodeLike]:
-    """Episodes from dataset paths (``hcs_gym.recording.load``) and/or episode objects; ValueError
-    naming an episode imported from another simulator's log (it has no states to learn from)."""
+def load_episodes(
+    sources: EpisodeSource | Iterable[EpisodeSource], *, skip_damaged: bool = False
+) -> list[EpisodeLike]:
+    """Episodes from dataset paths (``hcs_gym.recording.load``, with its ``skip_damaged``) and/or episode
+    objects; ValueError naming an episode imported from another simulator's log (it has no states to
+    learn from)."""
     from hcs_gym.recording import load, require_env_recording
 
     if isinstance(sources, str | os.PathLike) or hasattr(sources, "observations"):
@@ -30,7 +33,7 @@ def load_episodes(sources: EpisodeSource | Iterable[EpisodeSource]) -> list[Epis
     episodes: list[EpisodeLike] = []
     for source in sources:  # type: ignore[union-attr]
         if isinstance(source, str | os.PathLike):
-            episodes.extend(load(source))
+            episodes.extend(load(source, skip_damaged=skip_damaged))
         elif hasattr(source, "observations") and hasattr(source, "commands"):
             episodes.append(source)
         else:

@@ -129,14 +129,14 @@ def dataset_name(episode_file: str | os.PathLike[str]) -> str:
     return str(path)
 
 
-def load_runs(path: str | os.PathLike[str]) -> list[Run]:
+def load_runs(path: str | os.PathLike[str], *, skip_damaged: bool = False) -> list[Run]:
     """Every episode of the dataset at ``path`` as a :class:`Run`; ValueError naming ``path`` if it
-    does not exist or is not a readable dataset."""
+    does not exist or is not a readable dataset (``skip_damaged``: as :func:`hcs_gym.recording.load`)."""
     from hcs_gym.recording import load
 
     if not Path(path).exists():
         raise ValueError(f"{path}: no such recording dataset (the directory does not exist)")
-    runs = [Run.from_episode(episode) for episode in load(path)]
+    runs = [Run.from_episode(episode) for episode in load(path, skip_damaged=skip_damaged)]
     if not runs:
         raise ValueError(f"{path}: the dataset holds no episodes")
     return runs
@@ -150,7 +150,9 @@ def group_by_driver(runs: Iterable[Run]) -> dict[str, list[Run]]:
     return groups
 
 
-def load_driver_runs(paths: Sequence[str | os.PathLike[str]]) -> dict[str, list[Run]]:
+def load_driver_runs(
+    paths: Sequence[str | os.PathLike[str]], *, skip_damaged: bool = False
+) -> dict[str, list[Run]]:
     """The runs of the datasets at ``paths``, grouped by driver (:func:`group_by_driver`).
 
     Raises ValueError when no path is given, a path is not a dataset (naming it), or the datasets
@@ -158,7 +160,7 @@ def load_driver_runs(paths: Sequence[str | os.PathLike[str]]) -> dict[str, list[
     """
     if not paths:
         raise ValueError("no recording datasets given")
-    runs = [run for path in paths for run in load_runs(path)]
+    runs = [run for path in paths for run in load_runs(path, skip_damaged=skip_damaged)]
     check_same_step(runs)
     return group_by_driver(runs)
 
