@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hcs_gym.layout import DT_S, FORCE_MAX_N, FORCE_MIN_N, STEER_LIMIT_RAD
+from hcs_gym.layout import DT_S, FORCE_MAX_N, FORCE_MIN_N, OBS_V_ETA, OBS_V_XI, STEER_LIMIT_RAD
 from hcs_gym.recording import load, replay
 from hcs_gym.recording.keyboard import (
     ControlKeys,
@@ -19,7 +19,7 @@ from hcs_gym.recording.keyboard import (
     ramp_command,
 )
 from hcs_gym.recording.schema import SESSION_ENDED
-from hcs_gym.recording.session import drive_session
+from hcs_gym.recording.session import Phase, SessionFrame, drive_session
 
 LOW = np.array([-STEER_LIMIT_RAD, FORCE_MIN_N])
 HIGH = np.array([STEER_LIMIT_RAD, FORCE_MAX_N])
@@ -38,11 +38,20 @@ def _post(key: int, down: bool = True) -> None:
     pygame.event.post(pygame.event.Event(pygame.KEYDOWN if down else pygame.KEYUP, key=key))
 
 
-def _hold(keys: ControlKeys, n_steps: int, start: np.ndarray | None = None) -> np.ndarray:
+def _press_enter_when_asked(frame: SessionFrame) -> None:
+    """A person who starts every run and closes the summary."""
+    if frame.phase in (Phase.WAITING, Phase.ENDED, Phase.SUMMARY):
+        _post(pygame.K_RETURN)
+
+
+def _hold(
+    keys: ControlKeys, n_steps: int, start: np.ndarray | None = None, speeds_mps: np.ndarray | None = None
+) -> np.ndarray:
     command = np.zeros(2) if start is None else start
+    speeds_mps = np.zeros(n_steps) if speeds_mps is None else speeds_mps
     out = []
-    for _ in range(n_steps):
-        command = ramp_command(command, keys, LOW, HIGH, DT_S, RATES)
+    for speed in speeds_mps[:n_steps]:
+        command = ramp_command(command, keys, LOW, HIGH, DT_S, RATES, speed)
         out.append(command)
     return np.array(out)
 
@@ -145,11 +154,18 @@ def test_drive_session_records_the_commands_the_keys_give(event_queue, tmp_path)
     _post(pygame.K_UP)
     _post(pygame.K_LEFT)  # held for the whole drive: the car ramps to full lock and leaves the road
     result = drive_session(
-        "alice", tmp_path / "alice-v0", road_seed=7, road_length_m=300.0, render_mode="rgb_array"
+        "alice",
+        tmp_path / "alice-v0",
+        road_seed=7,
+        road_length_m=300.0,
+        countdown_s=0.0,
+        render_mode="rgb_array",
+        on_frame=_press_enter_when_asked,
     )
     assert result.episodes == [0] and result.end_reasons == ["off_road"]
     (episode,) = load(tmp_path / "alice-v0")
-    expected = _hold(ControlKeys(left=True, gas=True), episode.n_steps).astype(np.float32)
+    speeds = np.hypot(episode.observations[:-1, OBS_V_XI], episode.observations[:-1, OBS_V_ETA])
+    expected = _hold(ControlKeys(left=True, gas=True), episode.n_steps, speeds_mps=speeds).astype(np.float32)
     assert np.array_equal(episode.commands, expected)
     meta = episode.metadata
     assert (meta.driver, meta.driver_kind, meta.end_reason) == ("alice", "human", "off_road")
@@ -162,7 +178,14 @@ def test_drive_session_records_the_commands_the_keys_give(event_queue, tmp_path)
 
 def test_escape_ends_the_session_and_keeps_the_drive(event_queue, tmp_path):
     pygame.time.set_timer(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_ESCAPE), 300, loops=1)
-    result = drive_session("bob", tmp_path / "bob", n_episodes=3, render_mode="rgb_array")
+    result = drive_session(
+        "bob",
+        tmp_path / "bob",
+        n_episodes=3,
+        countdown_s=0.0,
+        render_mode="rgb_array",
+        on_frame=_press_enter_when_asked,
+    )
     assert result.end_reasons == [SESSION_ENDED]
     (episode,) = load(tmp_path / "bob")
     assert episode.n_steps > 0 and episode.metadata.end_reason == SESSION_ENDED

@@ -28,7 +28,10 @@ from hcs_gym.render import (
     HORIZON_ROW_FRACTION,
     MAP_ROAD_COLOUR,
     MEDIAN_COLOUR,
+    PULSE_COLOUR,
     ROAD_COLOUR,
+    WARNING_PANEL_COLOUR,
+    HudOverlay,
     Renderer,
 )
 
@@ -261,6 +264,36 @@ def test_hud_lines_and_readings_change_only_the_hud(renderer: Renderer) -> None:
     # caller lines sit top left, readings bottom left: the road view between them is untouched
     assert changed_by_lines[:, 0].max() < 0.25 * H_PX and changed_by_lines[:, 1].max() < 0.4 * W_PX
     assert changed_by_speed[:, 0].min() > 0.6 * H_PX and changed_by_speed[:, 1].max() < 0.4 * W_PX
+
+
+def _changed(plain: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """(row, col) of every pixel that differs."""
+    return np.argwhere((plain != frame).any(axis=-1))
+
+
+def test_overlay_parts_sit_where_a_driver_looks_for_them(renderer: Renderer) -> None:
+    renderer.set_road(straight_median(), WIDTH_M)
+    pose = np.array([50.0, 0.0, 0.0])
+    lines = ("REC ●", "t = 3.20 s")
+    plain = renderer.draw(pose, 10.0, 0.0, 0.0, lines)
+    map_rows, map_cols = (10, 200), (760, 950)  # the map inset's box at 960 x 540
+    # the countdown and a message: in the middle of the view, clear of the lines, the map and the read-outs
+    for overlay in (HudOverlay(countdown="3"), HudOverlay(message=("OFF ROAD — press Enter", "run 1"))):
+        changed = _changed(plain, renderer.draw(pose, 10.0, 0.0, 0.0, lines, overlay))
+        rows, cols = changed[:, 0], changed[:, 1]
+        assert len(changed) and rows.min() > 0.15 * H_PX and rows.max() < 0.7 * H_PX
+        assert cols.min() > 0.1 * W_PX and cols.max() < 0.9 * W_PX
+        assert not np.any((rows <= map_rows[1]) & (cols >= map_cols[0]))
+    # the warning: a line under the caller lines, in its colours
+    warned = renderer.draw(pose, 10.0, 0.0, 0.0, lines, HudOverlay(warning="SLOW: 0.72 x real time"))
+    changed = _changed(plain, warned)
+    assert changed[:, 0].max() < 0.25 * H_PX and changed[:, 1].max() < 0.5 * W_PX
+    assert (warned[changed[:, 0], changed[:, 1]] == WARNING_PANEL_COLOUR).all(axis=-1).any()
+    # the perturbation marker: around and above the read-outs, in its colour
+    pulsed = renderer.draw(pose, 10.0, 0.0, 0.0, lines, HudOverlay(pulse=(0.012, -640.0)))
+    changed = _changed(plain, pulsed)
+    assert changed[:, 0].min() > 0.5 * H_PX and changed[:, 1].max() < 0.4 * W_PX
+    assert (pulsed[changed[:, 0], changed[:, 1]] == PULSE_COLOUR).all(axis=-1).mean() > 0.5
 
 
 # --- frames -------------------------------------------------------------------------------------------

@@ -22,7 +22,7 @@ from hcs_gym.recording.keymap import (
     key_help,
 )
 from hcs_gym.recording.schema import SESSION_ENDED
-from hcs_gym.recording.session import drive_session
+from hcs_gym.recording.session import Phase, SessionFrame, drive_session
 from hcs_gym.render import Renderer
 from hcs_gym.render.window import Window, WindowClosedError, WindowLostError
 
@@ -70,12 +70,17 @@ def drawn(monkeypatch: pytest.MonkeyPatch) -> list[list[str]]:
     lines: list[list[str]] = []
     draw = Renderer.draw
 
-    def recording_draw(self, pose, speed_mps, steer_rad, force_N, hud_lines=()):
+    def recording_draw(self, pose, speed_mps, steer_rad, force_N, hud_lines=(), overlay=None):
         lines.append(list(hud_lines))
-        return draw(self, pose, speed_mps, steer_rad, force_N, hud_lines)
+        return draw(self, pose, speed_mps, steer_rad, force_N, hud_lines, overlay)
 
     monkeypatch.setattr(Renderer, "draw", recording_draw)
     return lines
+
+
+def _press_enter_when_asked(frame: SessionFrame) -> None:
+    if frame.phase in (Phase.WAITING, Phase.ENDED, Phase.SUMMARY):
+        _post(pygame.K_RETURN)
 
 
 def _window(actions: tuple[Action, ...] = VIEWER_ACTIONS) -> Window:
@@ -166,12 +171,28 @@ def test_drive_keeps_the_episode_when_the_display_is_lost(event_queue, monkeypat
     out = tmp_path / "erin"
     _lose_display_after(monkeypatch, 30)
     with pytest.raises(WindowLostError, match=r"1 episode\(s\) of this session saved"):
-        drive_session("erin", out, n_episodes=2, road_length_m=300.0, render_mode="rgb_array")
+        drive_session(
+            "erin",
+            out,
+            n_episodes=2,
+            road_length_m=300.0,
+            countdown_s=0.0,
+            render_mode="rgb_array",
+            on_frame=_press_enter_when_asked,
+        )
     (episode,) = load(out)
     assert episode.n_steps == 29 and episode.metadata.end_reason == SESSION_ENDED
     monkeypatch.undo()
     _escape_after(monkeypatch, 10)
-    result = drive_session("erin", out, mode="append", road_seed=1, render_mode="rgb_array")
+    result = drive_session(
+        "erin",
+        out,
+        mode="append",
+        road_seed=1,
+        countdown_s=0.0,
+        render_mode="rgb_array",
+        on_frame=_press_enter_when_asked,
+    )
     assert result.episodes == [1] and len(load(out)) == 2
 
 
@@ -179,13 +200,26 @@ def test_drive_command_reports_a_lost_display_on_one_line_and_the_next_drive_app
     event_queue, monkeypatch, tmp_path, capsys
 ) -> None:
     out = tmp_path / "fay"
-    argv = ["drive", "--driver", "fay", "--road-length", "300", "--out", str(out)]
+    argv = [
+        "drive",
+        "--driver",
+        "fay",
+        "--road-length",
+        "300",
+        "--out",
+        str(out),
+        "--headless",
+        "--countdown",
+        "0",
+    ]
+    _post(pygame.K_RETURN)  # start the run
     _lose_display_after(monkeypatch, 5)
     assert main(argv) == 2
     error = capsys.readouterr().err
     assert error.startswith("hcs-gym drive: error: the window was lost") and error.count("\n") == 1
     assert [e.n_steps for e in load(out)] == [4]
     monkeypatch.undo()
+    _post(pygame.K_RETURN)
     _escape_after(monkeypatch, 10)
     assert main([*argv, "--append"]) == 0
     assert len(load(out)) == 2

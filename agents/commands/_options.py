@@ -28,13 +28,20 @@ HCS_CANDIDATE_POOLS = ("variable", "sinusoidal", "sigmoidal")
 """The cascade network's candidate pools (agents.cascade.activations.CANDIDATE_POOLS)."""
 BC_ACTIVATIONS = ("tanh", "relu")
 """The behaviour-cloning MLP's activations (agents.imitation.bc.ACTIVATIONS)."""
-DRIVE_KEYS_HELP = "Space pause · Esc end"
+DRIVE_KEYS_HELP = "Enter start · Space pause · R restart run (not recorded) · Esc end"
 """The press keys of the drive window (hcs_gym.recording.keymap.key_help(DRIVE_ACTIONS))."""
 VIEWER_KEYS_HELP = "Space pause · N next episode · Esc end"
 """The keys of the replay and rollout windows (hcs_gym.recording.keymap.key_help(VIEWER_ACTIONS))."""
 DEFAULT_RECORDINGS_DIR = Path("recordings")
 """Where hcs-gym record and drive write a dataset without --out."""
 DEFAULT_ROAD_LENGTH_M = 2000.0
+DRIVE_SPEED_MPS = 10.0
+"""hcs-gym drive's start speed (hcs_gym.recording.session.DRIVE_SPEED_MPS)."""
+RECORD_SPEED_MPS = 20.0
+"""hcs-gym record's start speed: the env's default (hcs_gym.layout.DEFAULT_SPEED_MPS)."""
+PERTURBATION_DEFAULTS = {"hold_steps": 50, "active_fraction": 0.5, "seed": 0}
+"""The --perturb-* defaults of record and drive: the presets' demonstrations'
+(hcs_gym.recording.perturbation.DEMONSTRATION_PERTURBATION)."""
 
 
 class HelpFormatter(argparse.HelpFormatter):
@@ -156,6 +163,70 @@ def add_dataset_arguments(parser: argparse.ArgumentParser) -> None:
 def output_path(args: argparse.Namespace, driver: str) -> Path:
     """``--out``, or ``recordings/<driver>-v0``."""
     return args.out if args.out is not None else DEFAULT_RECORDINGS_DIR / f"{driver}-v0"
+
+
+def add_speed_argument(parser: argparse.ArgumentParser, default_mps: float) -> None:
+    """``--speed M/S``: every run's start speed (record, drive)."""
+    parser.add_argument(
+        "--speed", type=float, default=default_mps, metavar="M/S", help="start speed, m/s (0: from rest)"
+    )
+
+
+def check_speed_argument(args: argparse.Namespace) -> None:
+    """``--speed`` within [0, the car's top speed], else ValueError naming it."""
+    from hcs_gym.dynamics import VehicleParams
+    from hcs_gym.simulation.config import check_speed
+
+    check_speed(args.speed, VehicleParams(), "--speed")
+
+
+def add_perturbation_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--perturb STEER_RAD FORCE_N`` and ``--perturb-hold/-fraction/-seed`` (record, drive)."""
+    parser.add_argument(
+        "--perturb",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("STEER_RAD", "FORCE_N"),
+        help="inject seeded pulses of these standard deviations into the applied command (the "
+        "presets' demonstrations use 0.01 800); the driver's intended command is stored too",
+    )
+    parser.add_argument(
+        "--perturb-hold",
+        type=int,
+        default=PERTURBATION_DEFAULTS["hold_steps"],
+        metavar="STEPS",
+        help="steps each pulse is held, 50 steps = 1 s",
+    )
+    parser.add_argument(
+        "--perturb-fraction",
+        type=float,
+        default=PERTURBATION_DEFAULTS["active_fraction"],
+        metavar="F",
+        help="fraction of the hold windows that are perturbed",
+    )
+    parser.add_argument(
+        "--perturb-seed", type=int, default=PERTURBATION_DEFAULTS["seed"], metavar="S", help="pulse seed"
+    )
+
+
+def perturbation_of(args: argparse.Namespace) -> Any:
+    """The :class:`~hcs_gym.recording.perturbation.Perturbation` the ``--perturb*`` options ask for, or
+    None without ``--perturb``; ValueError naming the option that is out of range."""
+    from hcs_gym.recording.perturbation import Perturbation
+
+    if args.perturb is None:
+        return None
+    try:
+        return Perturbation(
+            steer_std_rad=args.perturb[0],
+            force_std_n=args.perturb[1],
+            hold_steps=args.perturb_hold,
+            active_fraction=args.perturb_fraction,
+            seed=args.perturb_seed,
+        )
+    except ValueError as error:
+        raise ValueError(f"--perturb: {error}") from None
 
 
 def add_representation_arguments(parser: argparse.ArgumentParser, validation_help: str) -> None:

@@ -1,4 +1,4 @@
-"""``hcs-gym drive``: a person drives HCSDriving-v0 in its window; every episode is recorded."""
+"""``hcs-gym drive``: a person drives HCSDriving-v0 in its window; every run is recorded."""
 
 from __future__ import annotations
 
@@ -7,9 +7,14 @@ import re
 
 from agents.commands._options import (
     DRIVE_KEYS_HELP,
+    DRIVE_SPEED_MPS,
     add_dataset_arguments,
+    add_perturbation_arguments,
+    add_speed_argument,
     check_episode_arguments,
+    check_speed_argument,
     output_path,
+    perturbation_of,
     write_mode,
 )
 from agents.commands._outputs import check_dataset_dir, removed_if_left_empty
@@ -20,20 +25,48 @@ HELP = "drive HCSDriving-v0 yourself (keyboard or gamepad, real time) and record
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--driver", required=True, metavar="NAME", help="your name, stored as the driver")
     add_dataset_arguments(parser)
+    add_speed_argument(parser, DRIVE_SPEED_MPS)
+    parser.add_argument(
+        "--countdown", type=float, default=3.0, metavar="S", help="countdown before each run, s"
+    )
     parser.add_argument(
         "--input",
         choices=("auto", "keyboard", "gamepad"),
         default="auto",
         help="auto: a gamepad when one is connected, else the keyboard",
     )
+    parser.add_argument(
+        "--steer-rate",
+        type=float,
+        default=0.5,
+        metavar="RAD/S",
+        help="keyboard steering rate up to 10 m/s (re-centring at twice it); faster it falls as (10/v)^2",
+    )
+    parser.add_argument(
+        "--gamepad-deadzone",
+        type=float,
+        default=0.08,
+        metavar="F",
+        help="fraction of the stick's travel around rest that does nothing",
+    )
+    add_perturbation_arguments(parser)
+    parser.add_argument(
+        "--headless",
+        action="store_true",
+        help="draw off screen, unpaced, with no display (for tests driving with posted key events)",
+    )
     parser.epilog = (
-        "Arrows or WASD steer and work the pedals (gas up to +4000 N, brake down to -8000 N). "
-        f"Keys: {DRIVE_KEYS_HELP}; closing the window or Ctrl-C ends the session too, and the episode "
-        "in progress is saved. Gamepad: left stick steers (x) and works the pedals (y, up = gas)."
+        "Each run waits for Enter, counts down, then the car moves. Arrows or WASD steer and work the "
+        "pedals (gas up to +4000 N, brake down to -8000 N). "
+        f"Keys: {DRIVE_KEYS_HELP}; closing the window or Ctrl-C ends the session too, and the run "
+        "in progress is saved. Gamepad: left stick steers (x) and works the pedals (y, up = gas). "
+        "Without a display (no DISPLAY/WAYLAND_DISPLAY, SDL_VIDEODRIVER=dummy) drive refuses to start "
+        "unless --headless."
     )
 
 
 def run(args: argparse.Namespace) -> int:
+    from hcs_gym.recording.keyboard import GamepadAxes, RampRates
     from hcs_gym.recording.session import drive_session
 
     if not re.fullmatch(r"[A-Za-z][\w.-]*", args.driver):
@@ -42,6 +75,17 @@ def run(args: argparse.Namespace) -> int:
             "letters, digits, '_', '.', '-'"
         )
     check_episode_arguments(args)
+    check_speed_argument(args)
+    if not args.countdown >= 0 or args.countdown > 60:
+        raise ValueError(f"--countdown must be in [0, 60] s, got {args.countdown:g}")
+    if not 0 < args.steer_rate <= 10:
+        raise ValueError(f"--steer-rate must be in (0, 10] rad/s, got {args.steer_rate:g}")
+    rates = RampRates(steer_radps=args.steer_rate, centre_radps=2 * args.steer_rate)
+    try:
+        axes = GamepadAxes(deadzone=args.gamepad_deadzone)
+    except ValueError as error:
+        raise ValueError(f"--gamepad-deadzone: {error}") from None
+    perturbation = perturbation_of(args)
     out = check_dataset_dir(output_path(args, args.driver), "--out", write_mode(args))
     with removed_if_left_empty(out):
         result = drive_session(
@@ -52,8 +96,15 @@ def run(args: argparse.Namespace) -> int:
             road_length_m=args.road_length,
             mode=write_mode(args),
             input_mode=args.input,
+            rates=rates,
+            axes=axes,
+            speed_mps=args.speed,
+            countdown_s=args.countdown,
+            perturbation=perturbation,
+            render_mode="rgb_array" if args.headless else "human",
         )
     for index, reason in zip(result.episodes, result.end_reasons, strict=True):
         print(f"episode {index}: {reason}")
-    print(f"{len(result.episodes)} episode(s) → {out}")
+    restarted = f", {result.restarts} restarted run(s) discarded" if result.restarts else ""
+    print(f"{len(result.episodes)} episode(s) → {out}{restarted}")
     return 0

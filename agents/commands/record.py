@@ -7,11 +7,16 @@ import sys
 
 from agents.commands._options import (
     PRESET_NAMES,
+    RECORD_SPEED_MPS,
     add_dataset_arguments,
+    add_perturbation_arguments,
     add_quiet_argument,
+    add_speed_argument,
     check_episode_arguments,
+    check_speed_argument,
     listing,
     output_path,
+    perturbation_of,
     write_mode,
 )
 from agents.commands._outputs import check_dataset_dir, removed_if_left_empty
@@ -30,49 +35,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--noise-seed", type=int, default=0, metavar="S", help="seed of the driver's motor noise"
     )
-    parser.add_argument(
-        "--perturb",
-        type=float,
-        nargs=2,
-        default=None,
-        metavar=("STEER_RAD", "FORCE_N"),
-        help="inject seeded perturbations of these standard deviations into the applied "
-        "command; the driver's intended command is stored too",
-    )
-    parser.add_argument(
-        "--perturb-hold",
-        type=int,
-        default=25,
-        metavar="STEPS",
-        help="steps each perturbation is held, 25 steps = 0.5 s",
-    )
-    parser.add_argument(
-        "--perturb-fraction",
-        type=float,
-        default=0.5,
-        metavar="F",
-        help="fraction of the hold windows that are perturbed",
-    )
-    parser.add_argument("--perturb-seed", type=int, default=0, metavar="S", help="perturbation seed")
+    add_speed_argument(parser, RECORD_SPEED_MPS)
+    add_perturbation_arguments(parser)
     add_quiet_argument(parser, "progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
     from agents.scripted import preset
-    from hcs_gym.recording import DriverInfo, Perturbation, record
+    from hcs_gym.recording import DriverInfo, record
 
     out = output_path(args, args.driver)
     driver = preset(args.driver, seed=args.noise_seed)
     check_episode_arguments(args)
-    perturbation = None
-    if args.perturb is not None:
-        perturbation = Perturbation(
-            steer_std_rad=args.perturb[0],
-            force_std_n=args.perturb[1],
-            hold_steps=args.perturb_hold,
-            active_fraction=args.perturb_fraction,
-            seed=args.perturb_seed,
-        )
+    check_speed_argument(args)
+    perturbation = perturbation_of(args)
     check_dataset_dir(out, "--out", write_mode(args))
     committed: list[str] = []
     try:
@@ -86,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
                 road_length_m=args.road_length,
                 mode=write_mode(args),
                 perturbation=perturbation,
+                env_kwargs={"speed_mps": args.speed},
                 progress=not args.quiet,
                 on_commit=lambda index, run: committed.append(
                     f"episode {index}: {run.n_steps} steps, {run.end_reason}"

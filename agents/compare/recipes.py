@@ -30,14 +30,11 @@ from typing import Any
 
 from agents.imitation.hcs import HCSAgent
 from agents.scripted import PRESETS, preset
-from hcs_gym.recording import DatasetError, DriverInfo, Perturbation, load, record
+from hcs_gym.recording import DatasetError, DriverInfo, load, record
+from hcs_gym.recording.perturbation import DEMONSTRATION_PERTURBATION
 from hcs_gym.recording.shipped import shipped_dataset
 from hcs_gym.representation import InputRepresentation
 
-DEMONSTRATION_PERTURBATION = Perturbation(
-    steer_std_rad=0.01, force_std_n=800.0, hold_steps=50, active_fraction=0.5
-)
-"""The pulses injected into the applied command of the demonstrations."""
 DEMONSTRATION_ROAD_SEED = 100
 """First random road of the demonstrations (the shipped training sets' roads)."""
 DEMONSTRATION_NOISE_SEED = 1

@@ -4,8 +4,13 @@ Keyboard (arrows or WASD): while left/right is held the steering angle ramps at 
 its stop (+ is to the left, as in the env) and it re-centres when released; while gas is held P_f
 ramps up to the action space's maximum (+4000 N), while brake is held down to its minimum (−8000 N)
 — one signed P_f, as the article's eq. (30) note says — and with both pedals released it returns to
-0 (coasting). Brake wins when both are held. The rates are :class:`RampRates`; their defaults
-(full lock in 0.4 s, full gas in 0.5 s, full brake in 0.5 s) are our choice, the article gives none.
+0 (coasting). Brake wins when both are held. The rates are :class:`RampRates`, our choice (the
+article gives none): up to ``full_rate_speed_mps`` (10 m/s) the steering ramps at 0.5 rad/s and
+re-centres at 1 rad/s, gas and brake take 0.5 s to the stop. Faster, the steering rates fall as
+(v0/v)² — the lateral acceleration a steering angle gives grows as v², so this keeps the rate of
+change of lateral acceleration a tap makes the same as at v0 — and the pedal ramps as v0/v (the
+power P_f·v a pedal gives grows as v); letting a pedal go stays fast. A 0.2 s tap at 25 m/s
+(90 km/h) moves the steering 0.5 · 0.16 · 0.2 = 0.016 rad.
 
 Gamepad (pygame-ce joystick): one stick's horizontal axis steers (left = +delta), its vertical axis
 (up = gas, down = brake) sets P_f proportionally, both with a dead zone. Analog axes already give a
@@ -13,7 +18,7 @@ person rate-limited hands, so no ramp is added.
 
 Events are read from pygame's queue by :class:`InputTracker` through the key map every hcs-gym window
 shares (:mod:`hcs_gym.recording.keymap`, which keeps its own set of held keys, so posted events drive it
-exactly like real ones). Space toggles pause, Esc or closing the window ends the session.
+exactly like real ones).
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from hcs_gym.layout import OBS_V_ETA, OBS_V_XI
 from hcs_gym.recording.keymap import DRIVE_ACTIONS, Action, KeyInput
 
 
@@ -38,7 +44,7 @@ class ControlKeys:
 
 @dataclass(frozen=True)
 class RampRates:
-    """How fast keyboard commands move, per second."""
+    """How fast keyboard commands move, per second, up to ``full_rate_speed_mps`` (module docstring)."""
 
     steer_radps: float = 0.5
     """Toward the stop while left/right is held."""
@@ -47,7 +53,17 @@ class RampRates:
     gas_nps: float = 8000.0
     brake_nps: float = 16000.0
     release_nps: float = 16000.0
-    """Back toward 0 N with both pedals released (or when switching pedal)."""
+    """Back toward 0 N with both pedals released (or when switching pedal); not scaled with speed."""
+    full_rate_speed_mps: float = 10.0
+    """v0: above it the steering rates fall as (v0/v)², the gas and brake ramps as v0/v."""
+
+    def steer_scale(self, speed_mps: float) -> float:
+        """The factor on the steering rates at ``speed_mps``: min(1, (v0/v)²)."""
+        return min(1.0, (self.full_rate_speed_mps / max(abs(float(speed_mps)), 1e-9)) ** 2)
+
+    def pedal_scale(self, speed_mps: float) -> float:
+        """The factor on the gas and brake ramps at ``speed_mps``: min(1, v0/v)."""
+        return min(1.0, self.full_rate_speed_mps / max(abs(float(speed_mps)), 1e-9))
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
@@ -84,11 +100,14 @@ def ramp_command(
     high: np.ndarray,
     dt_s: float,
     rates: RampRates = DEFAULT_RAMP_RATES,
+    speed_mps: float = 0.0,
 ) -> np.ndarray:
     """The keyboard command one step of ``dt_s`` after ``command`` = (delta_rad, P_f_N) with ``keys`` held.
 
     ``low``/``high`` are the action bounds (the stops). Steering toward the side it already points
-    to moves at ``steer_radps``; back toward (and through) the centre at least at ``centre_radps``.
+    to moves at ``steer_radps``; back toward (and through) the centre at least at ``centre_radps``;
+    both times :meth:`RampRates.steer_scale` of the car's ``speed_mps``, the gas and brake ramps
+    times :meth:`RampRates.pedal_scale`.
     """
     steer, force = float(command[0]), float(command[1])
     direction = int(keys.left) - int(keys.right)
@@ -99,10 +118,11 @@ def ramp_command(
         steer_rate = max(rates.steer_radps, rates.centre_radps)
     else:
         steer_rate = rates.steer_radps
+    steer_rate *= rates.steer_scale(speed_mps)
     if keys.brake:
-        force_target, force_rate = float(low[1]), rates.brake_nps
+        force_target, force_rate = float(low[1]), rates.brake_nps * rates.pedal_scale(speed_mps)
     elif keys.gas:
-        force_target, force_rate = float(high[1]), rates.gas_nps
+        force_target, force_rate = float(high[1]), rates.gas_nps * rates.pedal_scale(speed_mps)
     else:
         force_target, force_rate = 0.0, rates.release_nps
     if force * force_target < 0:  # switching pedal: lift off at least as fast as releasing
@@ -150,8 +170,8 @@ class InputTracker(KeyInput):
 class HumanDriver:
     """A person as an SB3-style policy: ``predict`` returns the command their input gives now.
 
-    The caller polls ``tracker`` once per frame (for pause and quit as well); ``predict`` ignores
-    the observation and advances the keyboard ramp by one step, or reads the gamepad's axes.
+    The caller polls ``tracker`` once per frame (for pause and quit as well); ``predict`` advances
+    the keyboard ramp by one step at the observation's speed (|(v_xi, v_eta)|), or reads the gamepad's axes.
     Single env only (a person drives one car); ``episode_start`` re-centres the controls.
     """
 
@@ -198,7 +218,8 @@ class HumanDriver:
                 self.axes.deadzone,
             )
         else:
+            speed_mps = float(np.hypot(observation[OBS_V_XI], observation[OBS_V_ETA]))
             self.command = ramp_command(
-                self.command, self.tracker.controls(), self.low, self.high, self.dt_s, self.rates
+                self.command, self.tracker.controls(), self.low, self.high, self.dt_s, self.rates, speed_mps
             )
         return self.command.astype(np.float32), None

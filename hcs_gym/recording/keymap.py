@@ -3,8 +3,8 @@
 :data:`KEY_MAP` names each :class:`Action` and its keys; :class:`KeyInput` reads pygame's event queue
 through it, and :func:`key_help` writes the on-screen key help from it, so a key is changed in one
 place for every window. Each window answers the actions it lists (:data:`DRIVE_ACTIONS`,
-:data:`VIEWER_ACTIONS`); the map also reserves keys for actions no window takes yet (restart an
-episode, advice on/off), so a later window cannot give those keys another meaning.
+:data:`VIEWER_ACTIONS`); the map also reserves keys for actions no window takes yet (advice on/off),
+so a later window cannot give those keys another meaning.
 
 Closing the window (its close button, the window manager) always means :attr:`Action.QUIT`.
 :class:`KeyInput` keeps its own set of held keys, so posted events drive it exactly like real ones
@@ -23,6 +23,7 @@ class Action(StrEnum):
     """What a key does in a window."""
 
     QUIT = "quit"
+    START = "start"
     PAUSE = "pause"
     NEXT = "next"
     RESTART = "restart"
@@ -54,9 +55,10 @@ class Binding:
 
 KEY_MAP: tuple[Binding, ...] = (
     Binding(Action.QUIT, ("K_ESCAPE",), "Esc", "end"),
+    Binding(Action.START, ("K_RETURN", "K_KP_ENTER"), "Enter", "start"),
     Binding(Action.PAUSE, ("K_SPACE",), "Space", "pause"),
     Binding(Action.NEXT, ("K_n",), "N", "next episode"),
-    Binding(Action.RESTART, ("K_r",), "R", "restart episode"),
+    Binding(Action.RESTART, ("K_r",), "R", "restart run (not recorded)"),
     Binding(Action.ADVICE, ("K_h",), "H", "advice on/off"),
     Binding(Action.LEFT, ("K_LEFT", "K_a"), "←/A", "steer left", held=True),
     Binding(Action.RIGHT, ("K_RIGHT", "K_d"), "→/D", "steer right", held=True),
@@ -66,7 +68,9 @@ KEY_MAP: tuple[Binding, ...] = (
 BINDINGS: dict[Action, Binding] = {binding.action: binding for binding in KEY_MAP}
 
 DRIVE_ACTIONS: tuple[Action, ...] = (
+    Action.START,
     Action.PAUSE,
+    Action.RESTART,
     Action.QUIT,
     Action.LEFT,
     Action.RIGHT,
@@ -96,6 +100,13 @@ def key_help(actions: Iterable[Action], paused: bool = False) -> str:
     return " · ".join(f"{b.label} {b.help}" for b in pressed)
 
 
+def key_table(actions: Iterable[Action]) -> list[str]:
+    """One line per action of ``actions``, driving keys included ("←/A  steer left"): the full key help."""
+    bindings = [BINDINGS[action] for action in actions]
+    width = max((len(b.label) for b in bindings), default=0)
+    return [f"{b.label:<{width}}  {b.help}" for b in bindings]
+
+
 @dataclass
 class KeyInput:
     """A window's input state, updated from pygame's event queue by :meth:`poll`."""
@@ -105,7 +116,9 @@ class KeyInput:
     paused: bool = False
     quit_requested: bool = False
     presses: list[Action] = field(default_factory=list)
-    """One-shot presses (next, restart, advice) not yet taken by :meth:`take`."""
+    """One-shot presses (start, next, restart, advice) not yet taken by :meth:`take`."""
+    any_key: bool = False
+    """True once any key went down (mapped or not) since :meth:`take_any_key`."""
 
     def poll(self) -> None:
         """Consume every pending pygame event (call once per frame)."""
@@ -117,6 +130,7 @@ class KeyInput:
             elif event.type == pygame.WINDOWFOCUSLOST:
                 self.held.clear()  # key-up events are lost while another window has the focus
             elif event.type in (pygame.KEYDOWN, pygame.KEYUP):
+                self.any_key = self.any_key or event.type == pygame.KEYDOWN
                 self._key(event.key, event.type == pygame.KEYDOWN)
 
     def _key(self, key: int, down: bool) -> None:
@@ -138,4 +152,9 @@ class KeyInput:
         """Whether ``action`` was pressed since it was last taken (and forget those presses)."""
         pressed = action in self.presses
         self.presses = [other for other in self.presses if other is not action]
+        return pressed
+
+    def take_any_key(self) -> bool:
+        """Whether any key went down since this was last asked (and forget it)."""
+        pressed, self.any_key = self.any_key, False
         return pressed

@@ -8,6 +8,10 @@ and the driver's corrections from them. We use held pulses rather than white noi
 dynamics would average away: time is cut into windows of ``hold_steps``; each window is perturbed
 with probability ``active_fraction`` by a zero-mean Gaussian offset (``steer_std_rad``,
 ``force_std_n``), else left alone. The sequence depends only on ``(seed, episode_key)``.
+
+:data:`DEMONSTRATION_PERTURBATION` is the one set of defaults of perturbed demonstrations: the
+scripted presets' (``agents.compare.recipes``, ``recordings/make_recordings.py``) and the
+``--perturb-*`` options of ``hcs-gym record`` and ``hcs-gym drive``.
 """
 
 from __future__ import annotations
@@ -48,6 +52,12 @@ class Perturbation:
         return PerturbationStream(self, episode_key)
 
 
+DEMONSTRATION_PERTURBATION = Perturbation(
+    steer_std_rad=0.01, force_std_n=800.0, hold_steps=50, active_fraction=0.5, seed=0
+)
+"""Pulses of 0.01 rad / 800 N held 50 steps (1 s) on half the windows: perturbed demonstrations' defaults."""
+
+
 class PerturbationStream:
     """Offsets (delta_rad, P_f_N) of one episode, drawn window by window from one seeded generator."""
 
@@ -68,4 +78,9 @@ class PerturbationStream:
             gaussian = self._rng.standard_normal(2)
             scale = np.array([self._perturbation.steer_std_rad, self._perturbation.force_std_n])
             self._offset = gaussian * scale if active < self._perturbation.active_fraction else np.zeros(2)
+        return self._offset.copy()
+
+    @property
+    def current(self) -> np.ndarray:
+        """The offset of the window last visited (zeros before the first step): what a HUD shows."""
         return self._offset.copy()

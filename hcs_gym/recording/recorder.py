@@ -194,8 +194,11 @@ class EpisodeRun:
             infos=infos,
         )
 
-    def metadata(self, driver: DriverInfo, end_reason: str | None = None) -> EpisodeMetadata:
-        """The episode's :class:`EpisodeMetadata` (``end_reason`` defaults to the env's)."""
+    def metadata(
+        self, driver: DriverInfo, end_reason: str | None = None, pace: Mapping[str, float] | None = None
+    ) -> EpisodeMetadata:
+        """The episode's :class:`EpisodeMetadata` (``end_reason`` defaults to the env's; ``pace``: how fast
+        a paced drive ran, :meth:`hcs_gym.render.pace.PaceMeter.summary`)."""
         record = self._env_record
         spec = self.env.spec
         return EpisodeMetadata(
@@ -220,6 +223,7 @@ class EpisodeRun:
             n_steps=self.n_steps,
             end_reason=end_reason if end_reason is not None else self.end_reason,
             perturbation=self._perturbation_spec,
+            pace=None if pace is None else dict(pace),
         )
 
 
@@ -237,10 +241,16 @@ def open_dataset(
     )
 
 
-def commit(writer: DatasetWriter, run: EpisodeRun, driver: DriverInfo, end_reason: str | None = None) -> int:
+def commit(
+    writer: DatasetWriter,
+    run: EpisodeRun,
+    driver: DriverInfo,
+    end_reason: str | None = None,
+    pace: Mapping[str, float] | None = None,
+) -> int:
     """Write a finished (or, with ``end_reason``, an ended-early) episode; returns its index."""
     arrays = run.arrays(truncate_unfinished=end_reason is not None)
-    return writer.append(arrays, run.metadata(driver, end_reason).to_json(), seed=run.reset_seed)
+    return writer.append(arrays, run.metadata(driver, end_reason, pace).to_json(), seed=run.reset_seed)
 
 
 def record(

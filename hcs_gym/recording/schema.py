@@ -4,7 +4,7 @@ Every episode of a recording carries one :class:`EpisodeMetadata` document, stor
 in the ``hcs_gym_metadata`` attribute of the episode's HDF5 group (plain Minari shows it in
 ``dataset.storage.get_episode_metadata``). JSON rather than Minari's flattened attributes because a
 road's segment list and a driver's parameters are nested lists and dicts that HDF5 attributes cannot
-hold. Version 2 keys, all always present (``None`` where a key does not apply):
+hold. Version 3 keys, all always present (``None`` where a key does not apply):
 
 ======================  ======================================================================
 ``schema_version``      integer, this module's :data:`SCHEMA_VERSION` when written
@@ -30,9 +30,13 @@ hold. Version 2 keys, all always present (``None`` where a key does not apply):
 ``end_reason``          ``info["end_reason"]`` of the last step, or ``"session_ended"`` when a
                         person ended a drive before the episode ended
 ``perturbation``        the injected command perturbation (``Perturbation.spec``) or ``None``
+``pace``                how fast a person's paced drive really ran (``hcs_gym.render.pace``):
+                        ``real_time_factor_mean``, ``real_time_factor_min`` (the slowest second),
+                        ``fps_mean``, ``fps_target``; ``None`` for other drivers
 ======================  ======================================================================
 
-Version 1 documents (no ``source``) are read as ``source="hcs-gym"``. A recording is data, never
+Version 1 documents (no ``source``) are read as ``source="hcs-gym"``, version 1 and 2 documents (no
+``pace``) as ``pace=None``. A recording is data, never
 code: :func:`check_env_spec` accepts only the env id hcs-gym registers and keyword arguments of its
 ``__init__`` with the types and ranges it takes, and roads only as specs (a generator call could
 make any Gymnasium env), before anything is made from them.
@@ -61,7 +65,7 @@ from hcs_gym.recording.manifest import MAX_EPISODE_STEPS
 from hcs_gym.road import RandomRoadConfig, Road
 from hcs_gym.simulation import EnvConfig
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 DRIVER_KINDS = ("human", "scripted", "model")
 SESSION_ENDED = "session_ended"
 """``end_reason`` of an episode a person ended early (Esc, closed window, Ctrl-C)."""
@@ -90,6 +94,7 @@ _FIELD_TYPES: dict[str, tuple[str, ...]] = {
     "n_steps": (_INT,),
     "end_reason": (_STR, _NONE),
     "perturbation": (_MAPPING, _NONE),
+    "pace": (_MAPPING, _NONE),
     "source": (_STR,),
     "schema_version": (_INT,),
 }
@@ -174,6 +179,7 @@ class EpisodeMetadata:
     n_steps: int
     end_reason: str | None
     perturbation: dict[str, Any] | None
+    pace: dict[str, float] | None = None
     source: str = SOURCE_HCS_GYM
     schema_version: int = SCHEMA_VERSION
 
@@ -194,6 +200,8 @@ class EpisodeMetadata:
             raise ValueError(
                 f"source must be {SOURCE_HCS_GYM!r} or '{IMPORTED_PREFIX}<format>', got {self.source!r}"
             )
+        if self.pace is not None and not all(_is(value, _REAL) for value in self.pace.values()):
+            raise ValueError(f"pace values must be finite numbers, got {self.pace!r:.80}")
         if self.env_id is None and not self.imported:
             raise ValueError(
                 f"env_id is None, but only an imported dataset has no env (source {self.source!r})"
@@ -231,6 +239,8 @@ class EpisodeMetadata:
             )
         if version == 1:
             document = {"source": SOURCE_HCS_GYM, **document}
+        if version <= 2:
+            document = {"pace": None, **document}
         names = {field.name for field in dataclasses.fields(cls)}
         missing = sorted(names - document.keys())
         unknown = sorted(document.keys() - names)

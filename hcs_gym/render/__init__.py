@@ -38,7 +38,10 @@ them as a careful reader would and states them here:
 * **HUD.** Speed in km/h and mph, steering angle (degrees and rad) on a bar over the steering range,
   a gas/brake bar for P_f over the article's range (eq. 30-31, the limits of :mod:`hcs_gym.layout`),
   caller-provided lines (``"REC ●"``, elapsed time) and a north-up map inset of the whole road with
-  the car's position and heading.
+  the car's position and heading. A window adds a :class:`~hcs_gym.render.hud.HudOverlay`: a large
+  countdown, a centred message panel (below the map), a warning line in warning colours and a
+  perturbation marker (the read-out panel outlined in ``PULSE_COLOUR``, the pulse labelled above it);
+  :mod:`hcs_gym.render.pace` measures the frame rate and real-time factor a window achieves.
 
 ``render_mode="rgb_array"`` draws on an off-screen 24-bit surface (no window, no display module; works
 with ``SDL_VIDEODRIVER=dummy``) whose bytes are already in RGB order, so a frame is one copy.
@@ -65,7 +68,7 @@ from hcs_gym.render.camera import (
     PerspectiveCamera,
     strip_polygons,
 )
-from hcs_gym.render.hud import KMH_PER_MPS, MPH_PER_MPS
+from hcs_gym.render.hud import KMH_PER_MPS, MPH_PER_MPS, HudOverlay
 from hcs_gym.render.palette import (
     BRAKE_COLOUR,
     CAR_MARKER_COLOUR,
@@ -80,9 +83,12 @@ from hcs_gym.render.palette import (
     HUD_TRACK_COLOUR,
     MAP_ROAD_COLOUR,
     MEDIAN_COLOUR,
+    PULSE_COLOUR,
     ROAD_COLOUR,
     SKY_HORIZON_COLOUR,
     SKY_TOP_COLOUR,
+    WARNING_PANEL_COLOUR,
+    WARNING_TEXT_COLOUR,
     Colour,
 )
 from hcs_gym.render.renderer import Renderer, RenderMode
@@ -127,10 +133,14 @@ __all__ = [
     "MIN_MARKING_PX",
     "MPH_PER_MPS",
     "NEAR_PLANE_ROWS_BELOW",
+    "PULSE_COLOUR",
     "ROAD_COLOUR",
     "SKY_HORIZON_COLOUR",
     "SKY_TOP_COLOUR",
+    "WARNING_PANEL_COLOUR",
+    "WARNING_TEXT_COLOUR",
     "Colour",
+    "HudOverlay",
     "PerspectiveCamera",
     "RenderMode",
     "Renderer",

@@ -1,9 +1,11 @@
-"""The HUD of the driver's view: speed, steering and gas/brake read-outs, caller lines, the map inset."""
+"""The HUD of the driver's view: speed, steering and gas/brake read-outs, caller lines, the map inset,
+and a window's :class:`HudOverlay` (countdown, centred message, warning line, perturbation marker)."""
 
 from __future__ import annotations
 
 import importlib.util
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +21,10 @@ from hcs_gym.render.palette import (
     HUD_TEXT_COLOUR,
     HUD_TRACK_COLOUR,
     MAP_ROAD_COLOUR,
+    PULSE_COLOUR,
+    WARNING_PANEL_COLOUR,
+    WARNING_TEXT_COLOUR,
+    Colour,
 )
 from hcs_gym.render.scene import RoadScene
 
@@ -38,6 +44,20 @@ def _hud_font_path() -> str | None:
     return str(path) if path.is_file() else None
 
 
+@dataclass(frozen=True)
+class HudOverlay:
+    """What a window shows over the driver's view besides its HUD lines."""
+
+    countdown: str | None = None
+    """Large text in the middle of the view ("3", "2", "1", "GO")."""
+    message: tuple[str, ...] = ()
+    """A centred panel: the first line large (e.g. "OFF ROAD"), the others below it."""
+    warning: str | None = None
+    """A line in warning colours under the caller lines (e.g. the drive runs slower than real time)."""
+    pulse: tuple[float, float] | None = None
+    """The perturbation active in the applied command (delta_rad, P_f_N): a marker over the read-outs."""
+
+
 class Hud:
     """Speed, steering and gas/brake read-outs (bottom left), caller lines (top left), map box (top right).
 
@@ -52,7 +72,7 @@ class Hud:
         font_path = _hud_font_path()
         self._fonts = {
             size: pygame.font.Font(font_path, max(8, round(points * s)))
-            for size, points in (("large", 30), ("medium", 16), ("small", 12))
+            for size, points in (("huge", 120), ("large", 30), ("medium", 16), ("small", 12))
         }
         self.margin = round(10 * s)
         self.panel_rect = pygame.Rect(
@@ -64,7 +84,7 @@ class Hud:
         bar_width = self.panel_rect.width - 4 * inset
         self.steer_bar = pygame.Rect(2 * inset, round(74 * s), bar_width, round(8 * s))
         self.force_bar = pygame.Rect(2 * inset, round(116 * s), bar_width, round(12 * s))
-        self._text_cache: dict[tuple[str, str], pygame.Surface] = {}
+        self._text_cache: dict[tuple[str, str, Colour, Colour], pygame.Surface] = {}
         self._panel = self._static_panel()
 
     def _static_panel(self) -> pygame.Surface:
@@ -91,20 +111,46 @@ class Hud:
         fraction = -FORCE_MIN_N / (FORCE_MAX_N - FORCE_MIN_N)
         return self.force_bar.left + round(fraction * self.force_bar.width)
 
-    def _text(self, size: str, text: str) -> pygame.Surface:
+    def _text(
+        self, size: str, text: str, colour: Colour = HUD_TEXT_COLOUR, background: Colour = HUD_PANEL_COLOUR
+    ) -> pygame.Surface:
         """Rendered text, cached (the cache is emptied when it grows past a few hundred entries)."""
-        key = (size, text)
+        key = (size, text, colour, background)
         image = self._text_cache.get(key)
         if image is None:
             if len(self._text_cache) > 256:
                 self._text_cache.clear()
-            image = self._fonts[size].render(text, True, HUD_TEXT_COLOUR, HUD_PANEL_COLOUR)
+            image = self._fonts[size].render(text, True, colour, background)
             image = image.convert(self._canvas_format)
             self._text_cache[key] = image
         return image
 
     def draw(
-        self, canvas: pygame.Surface, speed_mps: float, steer_rad: float, force_N: float, lines: Sequence[str]
+        self,
+        canvas: pygame.Surface,
+        speed_mps: float,
+        steer_rad: float,
+        force_N: float,
+        lines: Sequence[str],
+        overlay: HudOverlay | None = None,
+    ) -> None:
+        """Draw the read-outs, ``lines`` (top left) and ``overlay``."""
+        self._draw_readouts(canvas, speed_mps, steer_rad, force_N)
+        y = self._draw_lines(canvas, [(line, HUD_TEXT_COLOUR, HUD_PANEL_COLOUR) for line in lines])
+        if overlay is None:
+            return
+        if overlay.warning is not None:
+            self._draw_lines(canvas, [(overlay.warning, WARNING_TEXT_COLOUR, WARNING_PANEL_COLOUR)], y)
+        if overlay.pulse is not None:
+            self._draw_pulse(canvas, *overlay.pulse)
+        if overlay.countdown is not None:
+            self._draw_centred(canvas, self._text("huge", overlay.countdown), [])
+        if overlay.message:
+            title, *rest = overlay.message
+            self._draw_centred(canvas, self._text("large", title), [self._text("medium", r) for r in rest])
+
+    def _draw_readouts(
+        self, canvas: pygame.Surface, speed_mps: float, steer_rad: float, force_N: float
     ) -> None:
         s = self.scale
         x0, y0 = self.panel_rect.topleft
@@ -132,14 +178,56 @@ class Hud:
         elif clipped < 0:
             length = round(clipped / FORCE_MIN_N * (zero_x - force.left))
             pygame.draw.rect(canvas, BRAKE_COLOUR, (zero_x - length, force.top, length, force.height))
-        y = self.margin
-        for line in lines:
-            image = self._text("medium", line)
+
+    def _draw_lines(
+        self, canvas: pygame.Surface, lines: Sequence[tuple[str, Colour, Colour]], y: int = -1
+    ) -> int:
+        """Boxed lines (text, colour, background) down the left edge from ``y`` (-1: the top); the next y."""
+        s = self.scale
+        y = self.margin if y < 0 else y
+        for line, colour, background in lines:
+            image = self._text("medium", line, colour, background)
             box = image.get_rect(topleft=(self.margin, y)).inflate(round(12 * s), round(6 * s))
             box.topleft = (self.margin, y)
-            canvas.fill(HUD_PANEL_COLOUR, box)
+            canvas.fill(background, box)
             canvas.blit(image, image.get_rect(center=box.center))
             y = box.bottom + round(4 * s)
+        return y
+
+    def _draw_centred(
+        self, canvas: pygame.Surface, title: pygame.Surface, rest: Sequence[pygame.Surface]
+    ) -> None:
+        """One panel in the middle of the road view: ``title`` centred, ``rest`` below it as a left-aligned
+        block (a table keeps its columns)."""
+        gap = round(6 * self.scale)
+        images = [title, *rest]
+        block_width = max((image.get_width() for image in rest), default=0)
+        width = max(title.get_width(), block_width) + 4 * gap
+        height = sum(image.get_height() for image in images) + gap * (len(images) + 3)
+        panel = pygame.Rect(0, 0, width, height)
+        panel.center = (canvas.get_width() // 2, round(0.45 * canvas.get_height()))
+        if panel.colliderect(self.map_rect):  # below the map, not over it
+            panel.top = self.map_rect.bottom + self.margin
+        canvas.fill(HUD_PANEL_COLOUR, panel)
+        canvas.blit(title, title.get_rect(midtop=(panel.centerx, panel.top + 2 * gap)))
+        y = panel.top + 3 * gap + title.get_height()
+        for image in rest:
+            canvas.blit(image, (panel.centerx - block_width // 2, y))
+            y += image.get_height() + gap
+
+    def _draw_pulse(self, canvas: pygame.Surface, steer_rad: float, force_N: float) -> None:
+        """The perturbation marker: an outlined read-out panel and a label above it with the pulse."""
+        s = self.scale
+        pygame.draw.rect(
+            canvas, PULSE_COLOUR, self.panel_rect.inflate(round(6 * s), round(6 * s)), round(3 * s)
+        )
+        image = self._text(
+            "medium", f"PULSE  δ {steer_rad:+.3f} rad  P_f {force_N:+5.0f} N", HUD_PANEL_COLOUR, PULSE_COLOUR
+        )
+        box = image.get_rect().inflate(round(12 * s), round(6 * s))
+        box.bottomleft = (self.panel_rect.left, self.panel_rect.top - round(8 * s))
+        canvas.fill(PULSE_COLOUR, box)
+        canvas.blit(image, image.get_rect(center=box.center))
 
 
 class MapInset:

@@ -20,3 +20,7 @@ MAP_ROAD_COLOUR: Colour = (200, 200, 206)
 GAS_COLOUR: Colour = (70, 200, 90)
 BRAKE_COLOUR: Colour = (225, 60, 50)
 CAR_MARKER_COLOUR: Colour = (255, 214, 0)
+PULSE_COLOUR: Colour = (255, 140, 0)
+"""The perturbation marker: an active pulse in the applied command."""
+WARNING_TEXT_COLOUR: Colour = (255, 200, 60)
+WARNING_PANEL_COLOUR: Colour = (110, 20, 20)

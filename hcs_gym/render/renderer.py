@@ -9,7 +9,7 @@ import numpy as np
 import pygame
 
 from hcs_gym.render.camera import PerspectiveCamera, strip_polygons
-from hcs_gym.render.hud import Hud, MapInset
+from hcs_gym.render.hud import Hud, HudOverlay, MapInset
 from hcs_gym.render.palette import EDGE_COLOUR, HILL_COLOUR, ROAD_COLOUR, Colour
 from hcs_gym.render.scene import MARKING_WIDTH_M, RoadScene, TransverseMarkings
 from hcs_gym.render.scenery import background_rgb, hill_elevation_rad
@@ -86,8 +86,9 @@ class Renderer:
         steer_rad: float,
         force_N: float,
         hud_lines: Sequence[str] = (),
+        overlay: HudOverlay | None = None,
     ) -> np.ndarray | None:
-        """Draw one frame at pose (x_m, y_m, psi_rad).
+        """Draw one frame at pose (x_m, y_m, psi_rad), with ``hud_lines`` top left and ``overlay``.
 
         Returns the frame (H, W, 3) uint8 in rgb_array mode; in human mode shows it, keeps ``fps`` and
         returns None (only ``pygame.event.pump()`` touches the event queue).
@@ -106,7 +107,7 @@ class Renderer:
         self._draw_hills(pose_array[2])
         self._draw_road(self._scene, pose_array)
         self._map.draw(canvas, pose_array)
-        self._hud.draw(canvas, speed_mps, steer_rad, force_N, hud_lines)
+        self._hud.draw(canvas, speed_mps, steer_rad, force_N, hud_lines, overlay)
         if self._clock is not None:
             pygame.event.pump()
             pygame.display.flip()

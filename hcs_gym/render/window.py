@@ -22,6 +22,7 @@ import pygame
 
 from hcs_gym.layout import DT_S
 from hcs_gym.recording.keymap import Action, KeyInput, key_help
+from hcs_gym.render.hud import HudOverlay
 from hcs_gym.render.renderer import Renderer
 
 
@@ -31,6 +32,11 @@ class WindowClosedError(Exception):
 
 class WindowLostError(OSError):
     """The display went away under the window (``pygame.error`` while drawing or reading events)."""
+
+
+def progress_line(steps: int, step_s: float, info: dict[str, Any]) -> str:
+    """The HUD line with an episode's time after ``steps`` steps of ``step_s`` s and its distance (m)."""
+    return f"t {steps * step_s:6.1f} s   {info['arc_length_m']:6.0f} / {info['road_length_m']:.0f} m"
 
 
 class Window:
@@ -77,10 +83,8 @@ class Window:
         while True:
             if not self.skipping:
                 help_line = key_help(self.keys.actions, self.keys.paused)
-                self._guarded(self.renderer.draw, pose, speed_mps, steer_rad, force_N, [*lines, help_line])
-            self._guarded(self.keys.poll)
-            if self.keys.quit_requested:
-                raise WindowClosedError
+                self.draw(pose, speed_mps, steer_rad, force_N, [*lines, help_line])
+            self.poll()
             if self.keys.take(Action.NEXT):
                 self.skipping, self.keys.paused = True, False
             if not self.keys.paused or self.skipping:
@@ -101,10 +105,26 @@ class Window:
             self._steps += 1
         step_s = DT_S * env.unwrapped.config.action_repeat
         applied = np.zeros(2) if command is None else np.asarray(command, dtype=float)
-        progress = (
-            f"t {self._steps * step_s:6.1f} s   {info['arc_length_m']:6.0f} / {info['road_length_m']:.0f} m"
-        )
+        progress = progress_line(self._steps, step_s, info)
         self.show(info["pose"], info["speed_mps"], float(applied[0]), float(applied[1]), [*lines, progress])
+
+    def draw(
+        self,
+        pose: np.ndarray,
+        speed_mps: float,
+        steer_rad: float,
+        force_N: float,
+        lines: Sequence[str],
+        overlay: HudOverlay | None = None,
+    ) -> None:
+        """Draw one frame with exactly ``lines`` and ``overlay`` (:class:`WindowLostError`: display gone)."""
+        self._guarded(self.renderer.draw, pose, speed_mps, steer_rad, force_N, list(lines), overlay)
+
+    def poll(self) -> None:
+        """Read the keys once; :class:`WindowClosedError` when the person ended the window."""
+        self._guarded(self.keys.poll)
+        if self.keys.quit_requested:
+            raise WindowClosedError
 
     def close(self) -> None:
         """Close the renderer (and its window)."""
