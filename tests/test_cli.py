@@ -17,6 +17,7 @@ COMMANDS = (
     "demo",
     "drive",
     "import-log",
+    "model-me",
     "record",
     "replay",
     "rollout",

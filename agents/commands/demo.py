@@ -16,8 +16,8 @@
    recordings' motor-noise seed 2) and of each model on the test roads: means over the three roads,
    ``skill_criteria.csv``.
 5. **Fig. 5** - recorded against model commands (steering, P_f) on the same test road from the same
-   start, driver left and model right: ``<driver>_commands.png``; printed: the RMS and largest
-   commands of both traces.
+   start, driver left and model right (:func:`hcs_gym.similarity_study.traces.plot_commands`):
+   ``<driver>_commands.png``; printed: the RMS and largest commands of both traces.
 6. **Fig. 9** - each model's stability map: s-curves of radii ``--radii`` entered at ``--speeds``
    (:func:`hcs_gym.evaluation.stability_profile`): ``<driver>_model_stability.png``.
 
@@ -137,14 +137,6 @@ def skill_table(drivers: Sequence[str], models: Mapping[str, Any], roads: Sequen
     return Table.from_rows(rows)
 
 
-def trace_commands(run: Any, seconds: float) -> Any:
-    """The (T, 2) commands (delta rad, P_f N) of the first ``seconds`` of ``run`` (a similarity-study
-    Run): what Fig. 5 draws."""
-    from hcs_gym.layout import DT_S
-
-    return run.commands[: round(seconds / DT_S)]
-
-
 def rollouts_summary(rollouts: Mapping[str, Sequence[Any]]) -> Any:
     """One row per model: its rollouts, how many reached the road's end, their mean duration (s) and
     the mean over rollouts of their mean v_eta (m/s) (a :class:`hcs_gym.evaluation.Table`)."""
@@ -176,6 +168,7 @@ def traces_summary(pairs: Sequence[tuple[Any, Any]], seconds: float) -> Any:
 
     from hcs_gym.evaluation import Table
     from hcs_gym.layout import DT_S
+    from hcs_gym.similarity_study.traces import trace_commands
 
     rows = []
     for recorded, model in pairs:
@@ -193,36 +186,6 @@ def traces_summary(pairs: Sequence[tuple[Any, Any]], seconds: float) -> Any:
                 }
             )
     return Table.from_rows(rows)
-
-
-def plot_commands(recorded: Any, model: Any, seconds: float, path: Path) -> Path:
-    """Fig. 5: steering and P_f over the first ``seconds`` of a recorded run (left) and of the model's
-    run on the same road from the same start (right); shared axes per row."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    from hcs_gym.layout import DT_S
-
-    fig, axes = plt.subplots(2, 2, figsize=(11, 5), sharex=True, sharey="row", layout="constrained")
-    for column, (run, who) in enumerate(((recorded, recorded.driver), (model, model.source))):
-        commands = trace_commands(run, seconds)
-        t = np.arange(len(commands)) * DT_S
-        axes[0, column].plot(t, commands[:, 0], lw=0.8, color="tab:blue")
-        axes[1, column].plot(t, commands[:, 1] / 1000.0, lw=0.8, color="tab:red")
-        axes[0, column].set_title(who)
-        axes[1, column].set_xlabel("time (s)")
-        for ax in axes[:, column]:
-            ax.grid(alpha=0.3)
-    axes[0, 0].set_ylabel("steering delta (rad)")
-    axes[1, 0].set_ylabel("force P_f (kN)")
-    fig.suptitle(f"recorded vs model commands on the unseen road {recorded.road}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
 
 
 def stability_maps(
@@ -266,6 +229,7 @@ def run(args: argparse.Namespace) -> int:
     from agents.scripted import PRESETS
     from hcs_gym.recording.shipped import shipped_dataset
     from hcs_gym.similarity_study import format_study, load_driver_runs, model_rollouts, run_study, save_study
+    from hcs_gym.similarity_study.traces import plot_commands
 
     start = time.perf_counter()
     drivers = check_arguments(args)

@@ -1,0 +1,202 @@
+"""``hcs-gym model-me`` headless with a synthetic person, and its answers to too little or bad driving."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pygame
+import pytest
+
+from agents.cli import main
+from agents.model_me.split import (
+    EARLY_OFF_ROAD_S,
+    MIN_RUN_M,
+    NotEnoughDrivingError,
+    runs_missing,
+    split_runs,
+)
+from agents.scripted import LaneKeepingDriver
+from hcs_gym.layout import DT_S, OBS_STEER, OBS_V_ETA
+from hcs_gym.recording import load
+from hcs_gym.recording.keyboard import HumanDriver
+
+KEYS = {"left": pygame.K_LEFT, "right": pygame.K_RIGHT, "gas": pygame.K_UP, "brake": pygame.K_DOWN}
+
+
+class SyntheticPerson:
+    """Holds the arrow keys as a person would: steers toward the preview points (pure pursuit) and
+    throttles to a target speed, acting on what it saw a lognormal reaction time ago (redrawn at every
+    change of keys); posts KEYDOWN/KEYUP events, and lifts every key at the start of a run."""
+
+    def __init__(
+        self, seed: int = 0, reaction_s: float = 0.25, spread: float = 0.3, cruise_mps: float = 24.0
+    ):
+        self.rng = np.random.default_rng(seed)
+        self.aim = LaneKeepingDriver(cruise_speed_mps=cruise_mps)
+        self.median_steps, self.spread = reaction_s / DT_S, spread
+        self.seen: list[np.ndarray] = []
+        self.held: set[str] = set()
+        self.lag = self._lag()
+
+    def _lag(self) -> int:
+        return max(1, round(self.median_steps * self.rng.lognormal(0.0, self.spread)))
+
+    def _hold(self, keys: set[str]) -> None:
+        for key in keys - self.held:
+            pygame.event.post(pygame.event.Event(pygame.KEYDOWN, key=KEYS[key]))
+        for key in self.held - keys:
+            pygame.event.post(pygame.event.Event(pygame.KEYUP, key=KEYS[key]))
+        self.held = keys
+
+    def see(self, observation: np.ndarray, start: bool) -> None:
+        """One frame: remember what is seen, decide on what was seen ``lag`` frames ago."""
+        if start:
+            self.seen = []
+            self._hold(set())
+        self.seen.append(np.asarray(observation, dtype=np.float64))
+        if len(self.seen) <= self.lag:
+            return
+        perceived, now = self.seen[-1 - self.lag][None], self.seen[-1]
+        steer = float(self.aim.steering(perceived)[0])
+        speed = float(self.aim.target_speed(perceived)[0])
+        keys = set()
+        if abs(steer - now[OBS_STEER]) > 0.01:
+            keys.add("left" if steer > now[OBS_STEER] else "right")
+        if now[OBS_V_ETA] < speed - 0.5:
+            keys.add("gas")
+        elif now[OBS_V_ETA] > speed + 2.0:
+            keys.add("brake")
+        if keys != self.held:
+            self._hold(keys)
+            self.lag = self._lag()
+
+
+@pytest.fixture
+def person(monkeypatch: pytest.MonkeyPatch) -> Iterator[SyntheticPerson]:
+    """A synthetic person at the keyboard of every drive window: each frame it sees the observation
+    the driver's input is asked for, posts its key events, and the window's input reads them."""
+    pygame.display.init()
+    pygame.event.clear()
+    synthetic = SyntheticPerson()
+    predict = HumanDriver.predict
+
+    def at_the_keys(self, observation, state=None, episode_start=None, deterministic=True):  # type: ignore[no-untyped-def]
+        synthetic.see(observation, bool(episode_start is not None and np.any(episode_start)))
+        self.tracker.poll()
+        return predict(self, observation, state, episode_start, deterministic)
+
+    monkeypatch.setattr(HumanDriver, "predict", at_the_keys)
+    yield synthetic
+    pygame.event.clear()
+
+
+TINY = ["--road-length", "400", "--hidden", "2", "--unseen", "1", "--codebook-size", "16", "--quiet"]
+
+
+def test_a_synthetic_person_gets_a_model_of_their_driving(
+    person: SyntheticPerson, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "me"
+    argv = ["model-me", "--name", "sam", "--out", str(out), "--headless", *TINY, "--presets", "stan"]
+    assert main([*argv, "--runs", "3"]) == 0
+    printed = capsys.readouterr().out
+    episodes = load(out / "sam-v0")
+    assert len(episodes) == 3 and all(e.metadata.driver_kind == "human" for e in episodes)
+    assert "held out 2" in printed and "validation run:  1" in printed
+    report = out / "sam-report"
+    for name in ("driving.csv", "similarity.csv", "report.md", "similarity_matrix.png", "sam_commands.png"):
+        assert (report / name).is_file(), name
+    assert (out / "sam.npz").is_file()
+    text = (report / "report.md").read_text()
+    assert "your held-out runs (ceiling)" in text and "sam's HCS model" in text and "stan" in text
+    assert "control delay" in text
+
+
+def _episode(index: int, seconds: float, metres: float, end: str = "road_end", perturbed: bool = False):
+    """A stand-in for a recorded episode: what the split reads."""
+    steps = round(seconds / DT_S)
+    metadata = SimpleNamespace(end_reason=end, perturbation={"seed": 0} if perturbed else None)
+    return SimpleNamespace(
+        index=index,
+        n_steps=steps,
+        sample_period_s=DT_S,
+        metadata=metadata,
+        intended_commands=np.zeros((steps, 2)) if perturbed else None,
+        infos={"arc_length_m": np.linspace(0.0, metres, steps + 1)},
+    )
+
+
+def test_one_short_run_says_how_much_more_to_drive() -> None:
+    with pytest.raises(NotEnoughDrivingError, match=r"drive 3 more run\(s\) of at least 400 m"):
+        split_runs([_episode(0, 20.0, 250.0)])
+    # with the alternating perturbation schedule the count follows the runs to come
+    assert runs_missing(0, 0, lambda k: k % 2 == 1) == 3
+    assert runs_missing(2, 0, lambda k: False) == 1
+    assert runs_missing(2, 1, lambda k: False) == 0
+
+
+def test_a_run_off_road_in_the_first_seconds_is_kept_but_excluded_with_a_note() -> None:
+    runs = [_episode(0, 3.0, 30.0, end="off_road")] + [_episode(i, 40.0, MIN_RUN_M) for i in range(1, 4)]
+    split = split_runs(runs)
+    assert split.excluded == [runs[0]]
+    assert all(run is not runs[0] for run in [*split.training, *split.validation, *split.references])
+    assert any("run 0 left the road after 3.0 s" in note and "excluded" in note for note in split.notes)
+    assert [r.index for r in split.held_out] == [3] and [r.index for r in split.validation] == [2]
+    assert [r.index for r in split.training] == [1] and [r.index for r in split.references] == [1, 2]
+    late = _episode(4, EARLY_OFF_ROAD_S + 5.0, MIN_RUN_M, end="off_road")
+    assert all(run is not late for run in split_runs([*runs, late]).excluded)  # off road later: kept
+
+
+def test_the_split_uses_perturbed_runs_for_training_and_validation() -> None:
+    runs = [_episode(i, 40.0, MIN_RUN_M, perturbed=i % 2 == 1) for i in range(4)]
+    split = split_runs(runs)
+    assert [r.index for r in split.references] == [0] and [r.index for r in split.held_out] == [2]
+    assert [r.index for r in split.validation] == [3] and [r.index for r in split.training] == [0, 1]
+
+
+def test_model_me_with_too_little_driving_prints_how_much_more(
+    person: SyntheticPerson, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "me"
+    argv = ["model-me", "--name", "kim", "--out", str(out), "--headless", *TINY, "--presets"]
+    assert main([*argv, "--runs", "1"]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert error[0].startswith("hcs-gym model-me: error: not enough driving to model you")
+    assert "drive 2 more run(s) of at least 400 m" in error[0]
+    assert len(load(out / "kim-v0")) == 1  # the run is kept
+    # rerunning appends to the same dataset, on the next road
+    assert main([*argv, "--runs", "1"]) == 2
+    assert "drive 1 more run(s)" in capsys.readouterr().err
+    assert [e.metadata.road_spec["source"]["seed"] for e in load(out / "kim-v0")] == [300, 301]
+
+
+@pytest.mark.parametrize(
+    ("bad", "named"),
+    [
+        (["--name", "1x"], "--name"),
+        (["--name", "stan", "--presets", "stan"], "preset"),
+        (["--road-length", "300"], "--road-length must be >= 400"),
+        (["--runs", "-1"], "--runs"),
+        (["--speed", "-3"], "--speed"),
+        (["--runs", "0"], "no runs recorded yet"),
+    ],
+)
+def test_bad_options_are_refused_before_anything_is_written(
+    bad: list[str], named: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["model-me", "--name", "ann", "--out", str(tmp_path / "me"), "--headless", *bad]
+    assert main(argv) == 2
+    assert named in capsys.readouterr().err
+    assert not (tmp_path / "me").exists()
+
+
+def test_without_a_display_and_without_headless_it_refuses(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    assert main(["model-me", "--name", "ann", "--out", str(tmp_path / "me")]) == 2
+    assert "--headless" in capsys.readouterr().err
+    assert not (tmp_path / "me").exists()
