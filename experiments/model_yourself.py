@@ -1,0 +1,213 @@
+"""The "model yourself" recipe on drivers it was not tuned on: completion, speed and sigma / ceiling.
+
+For each driver of ``--drivers`` (the scripted presets by default; test drivers by name, through
+``agents.test_drivers.test_driver(name, seed)``), an HCS model is made
+by the recipe a person gets from ``hcs-gym model-me``: the control delay and steering deadband read
+off the driver's demonstrations (:func:`agents.model_me.training.estimated_settings`), then
+:func:`agents.model_me.training.personal_agent` (n_s = n_c = 2, n_r = 15, tau = 1, at most 10 hidden
+units) - no setting chosen per driver. The demonstrations are recorded as the presets' shipped ones
+are (``recordings/make_recordings.py``: ``train`` 3 clean 2 km runs on roads 100-102, motor-noise
+seed 1; ``perturbed`` 1 run from rest on road 103 with the recipe's pulses; ``test`` 3 clean runs on
+roads 200-202, motor-noise seed 2) - the presets' shipped datasets themselves, other drivers'
+recorded under ``--out``. The model trains on ``train`` + ``perturbed``, for each ``--train-seeds``.
+
+Figures per driver (means over the training seeds):
+
+* completion on ``--roads`` unseen 2 km roads (random roads ``--road-seed`` ..., default 20 from 5000)
+  and the mean speed of the completed episodes over the driver's own there (motor-noise seed 3);
+  target for the test drivers: completion >= 90 %, speed within 10 %;
+* sigma(driver's train runs, the model's rollouts on the test roads) / the ceiling sigma(train, test),
+  one codebook fitted on every driver's recordings (the similarity study's settings);
+* for the presets, the same with the known-delay recipe (:func:`agents.compare.recipes.preset_agent`,
+  the preset's ``delay_steps``) on the same seeds; target: the estimated recipe's sigma / ceiling at
+  most 0.05 below it. When the estimates equal the known settings the two models are the same fit.
+
+    .venv/bin/python experiments/model_yourself.py [--drivers stan oliver] [--roads 20] [--train-seeds 0 1 2]
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.compare.recipes import preset_agent, shipped_demonstrations
+from agents.compare.scoring import comparison_roads
+from agents.imitation.demonstrations import steer_deadband
+from agents.imitation.hcs import HCSAgent
+from agents.model_me.training import estimated_settings, personal_agent
+from agents.scripted import PRESETS, preset
+from hcs_gym.recording import DriverInfo, load, record
+from hcs_gym.recording.shipped import shipped_dataset
+from hcs_gym.reporting import (
+    add_out_argument,
+    add_roads_arguments,
+    closed_loop,
+    machine_line,
+    markdown_table,
+    script_parser,
+)
+from hcs_gym.similarity_study import drives_like, held_out_label, load_driver_runs, roll_out, similarity_table
+from hcs_gym.similarity_study.table3 import study_groups
+
+COMPLETION_TARGET = 0.9
+SPEED_TOLERANCE = 0.1
+SIGMA_MARGIN = 0.05
+DRIVER_NOISE_SEED = 3
+"""Motor-noise seed of the driver on the unseen roads (as ``experiments/hcs_fidelity.py``)."""
+MAKE_RECORDINGS = Path(__file__).resolve().parents[1] / "recordings" / "make_recordings.py"
+
+
+def shipped_splits() -> tuple[dict[str, Any], float]:
+    """(SPLITS, ROAD_LENGTH_M) of ``recordings/make_recordings.py``: how the presets' datasets are made."""
+    spec = importlib.util.spec_from_file_location("make_recordings", MAKE_RECORDINGS)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.SPLITS, module.ROAD_LENGTH_M
+
+
+def driver_policy(name: str, seed: int) -> Any:
+    """The scripted driver ``name`` with motor-noise seed ``seed``: a preset, or a test driver."""
+    if name in PRESETS:
+        return preset(name, seed=seed)
+    try:
+        test_drivers = importlib.import_module("agents.test_drivers")
+    except ImportError:
+        raise ValueError(f"unknown driver {name!r}: not a preset ({', '.join(PRESETS)})") from None
+    return test_drivers.test_driver(name, seed)
+
+
+def datasets(name: str, out: Path) -> dict[str, Path]:
+    """split -> the driver's dataset: the shipped ones of a preset, else recorded under ``out`` (reused)."""
+    if name in PRESETS:
+        return {split: shipped_dataset(name, split) for split in ("train", "perturbed", "test")}
+    splits, length_m = shipped_splits()
+    paths = {}
+    for split_name, split in splits.items():
+        path = out / f"{name}-{split_name}-v0"
+        if not path.exists() or len(load(path)) != split.episodes:
+            driver = driver_policy(name, split.noise_seed)
+            record(
+                driver,
+                DriverInfo.of(driver, name, "scripted"),
+                path,
+                n_episodes=split.episodes,
+                road_seed=split.road_seed,
+                road_length_m=length_m,
+                mode="overwrite" if path.exists() else "create",
+                perturbation=split.perturbation,
+                env_kwargs=split.env_kwargs,
+                progress=False,
+            )
+        paths[split_name] = path
+    return paths
+
+
+def main() -> int:
+    parser = script_parser(__doc__)
+    parser.add_argument("--drivers", nargs="+", default=list(PRESETS), metavar="NAME")
+    parser.add_argument("--train-seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--hidden", type=int, default=None, help="experiment: hidden units at most")
+    add_roads_arguments(parser)
+    add_out_argument(parser, "runs/model_yourself", "where other drivers' demonstrations are recorded")
+    args = parser.parse_args()
+    start = time.perf_counter()
+    print(f"at the start: {machine_line()}", flush=True)
+    roads = comparison_roads(args.roads, args.road_seed, 2000.0)
+    paths = {name: datasets(name, args.out) for name in args.drivers}
+    references = load_driver_runs([p["train"] for p in paths.values()])
+    held_out = load_driver_runs([p["test"] for p in paths.values()])
+    models: dict[str, list[Any]] = {}
+    closed: dict[tuple[str, str], list[tuple[float, float]]] = {}
+    notes, driver_speed = [], {}
+    for name in args.drivers:
+        demonstrations = load(paths[name]["train"]) + load(paths[name]["perturbed"])
+        delay, deadband, _ = estimated_settings(demonstrations)
+        _, driver_speed[name], _ = closed_loop(driver_policy(name, DRIVER_NOISE_SEED), roads)
+        recipes = ["estimated"] + (["known"] if name in PRESETS else [])
+        same = name in PRESETS and (delay, deadband) == (
+            PRESETS[name].delay_steps,
+            steer_deadband(demonstrations),
+        )
+        known = f", known delay {PRESETS[name].delay_steps}" if name in PRESETS else ""
+        notes.append(
+            f"{name}: estimated delay {delay} steps{known}, deadband {deadband:.4f} rad"
+            + (" (the known settings: one fit serves both recipes)" if same else "")
+        )
+        for seed in args.train_seeds:
+            fitted: dict[str, HCSAgent] = {}
+            fitted["estimated"] = personal_agent(delay, deadband, seed, args.hidden).fit(demonstrations)
+            if "known" in recipes:
+                overrides = {} if args.hidden is None else {"max_hidden_units": args.hidden}
+                fitted["known"] = (
+                    fitted["estimated"]
+                    if same
+                    else preset_agent(name, seed, **overrides).fit(shipped_demonstrations(name))
+                )
+            scored: dict[int, tuple[list[Any], tuple[float, float]]] = {}  # one fit serving both recipes
+            for recipe, agent in fitted.items():
+                label = f"{name}'s HCS model ({recipe} delay, seed {seed})"
+                if id(agent) not in scored:
+                    runs = roll_out(agent, drives_like(held_out[name]), name, label, progress=False)
+                    scored[id(agent)] = runs, closed_loop(agent, roads)[:2]
+                models[label], (completion, speed) = scored[id(agent)]
+                closed.setdefault((name, recipe), []).append((completion, speed))
+                print(f"{label}: completion {completion:.0%}, speed {speed:.2f} m/s", flush=True)
+    groups, recorded = study_groups(references, held_out)
+    matrix = similarity_table({**groups, **models}, recorded)
+    labels = list(matrix.labels)
+    sigma = np.asarray(matrix.sigma)
+
+    def cell(row: str, column: str) -> float:
+        return float(sigma[labels.index(row), labels.index(column)])
+
+    rows, verdicts = [], []
+    for (name, recipe), figures in closed.items():
+        ceiling = cell(name, held_out_label(name))
+        ratios = [
+            cell(name, f"{name}'s HCS model ({recipe} delay, seed {s})") / ceiling for s in args.train_seeds
+        ]
+        completion = float(np.mean([c for c, _ in figures]))
+        speed_ratio = float(np.nanmean([s for _, s in figures])) / driver_speed[name]
+        per_seed = ", ".join(f"{r:.2f}" for r in ratios)
+        ratio = f"{np.mean(ratios):.2f} ({per_seed})"
+        rows.append([name, recipe, f"{completion:.0%}", f"{speed_ratio:.3f}", ratio, f"{ceiling:.3f}"])
+        if recipe == "known":
+            estimated = float(
+                np.mean(
+                    [
+                        cell(name, f"{name}'s HCS model (estimated delay, seed {s})") / ceiling
+                        for s in args.train_seeds
+                    ]
+                )
+            )
+            passed = estimated >= np.mean(ratios) - SIGMA_MARGIN
+            verdicts.append(
+                f"{name}: sigma/ceiling estimated {estimated:.2f} vs known {np.mean(ratios):.2f} "
+                f"(>= known - {SIGMA_MARGIN}): {'pass' if passed else 'FAIL'}"
+            )
+        elif name not in PRESETS:
+            passed = completion >= COMPLETION_TARGET and abs(speed_ratio - 1.0) <= SPEED_TOLERANCE
+            verdicts.append(
+                f"{name}: completion {completion:.0%} (>= 90 %), speed / driver's "
+                f"{speed_ratio:.3f} (within 10 %): {'pass' if passed else 'FAIL'}"
+            )
+    print(
+        f"\nmodel yourself: {args.roads} unseen 2 km roads (random roads {args.road_seed}..), "
+        f"training seeds {args.train_seeds}, study seed 0; {time.perf_counter() - start:.0f} s"
+    )
+    print(f"at the end: {machine_line()}")
+    print("\n".join(notes))
+    columns = ["driver", "recipe", "completion", "speed / driver's", "sigma / ceiling (per seed)", "ceiling"]
+    print(markdown_table(rows, columns))
+    print("\n".join(verdicts))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
