@@ -20,8 +20,8 @@ from agents.model_me.split import (
 )
 from agents.scripted import LaneKeepingDriver
 from hcs_gym.layout import DT_S, OBS_STEER, OBS_V_ETA
-from hcs_gym.recording import load
-from hcs_gym.recording.keyboard import HumanDriver
+from hcs_gym.recording import load, session
+from hcs_gym.recording.session import Phase, SessionFrame, drive_session
 
 KEYS = {"left": pygame.K_LEFT, "right": pygame.K_RIGHT, "gas": pygame.K_UP, "brake": pygame.K_DOWN}
 
@@ -40,6 +40,7 @@ class SyntheticPerson:
         self.seen: list[np.ndarray] = []
         self.held: set[str] = set()
         self.lag = self._lag()
+        self.last_frame = (-1, 0)
 
     def _lag(self) -> int:
         return max(1, round(self.median_steps * self.rng.lognormal(0.0, self.spread)))
@@ -74,26 +75,34 @@ class SyntheticPerson:
             self.lag = self._lag()
 
 
+    def at_the_window(self, frame: SessionFrame) -> None:
+        """The drive window's ``on_frame``: Enter at every prompt, the arrow keys while driving."""
+        if frame.phase in (Phase.WAITING, Phase.ENDED, Phase.SUMMARY):
+            pygame.event.post(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_RETURN))
+        elif frame.phase is Phase.DRIVING:
+            run, step = self.last_frame
+            self.see(frame.observation, start=frame.run != run or frame.step <= step)
+            self.last_frame = (frame.run, frame.step)
+
+
 @pytest.fixture
 def person(monkeypatch: pytest.MonkeyPatch) -> Iterator[SyntheticPerson]:
-    """A synthetic person at the keyboard of every drive window: each frame it sees the observation
-    the driver's input is asked for, posts its key events, and the window's input reads them."""
+    """A synthetic person at the keyboard of every drive window model-me opens: each frame it sees what
+    the window shows and posts its key events, which the window's input reads."""
     pygame.display.init()
     pygame.event.clear()
     synthetic = SyntheticPerson()
-    predict = HumanDriver.predict
 
-    def at_the_keys(self, observation, state=None, episode_start=None, deterministic=True):  # type: ignore[no-untyped-def]
-        synthetic.see(observation, bool(episode_start is not None and np.any(episode_start)))
-        self.tracker.poll()
-        return predict(self, observation, state, episode_start, deterministic)
+    def watched(*args, **kwargs):  # type: ignore[no-untyped-def]
+        return drive_session(*args, on_frame=synthetic.at_the_window, **kwargs)
 
-    monkeypatch.setattr(HumanDriver, "predict", at_the_keys)
+    monkeypatch.setattr(session, "drive_session", watched)
     yield synthetic
     pygame.event.clear()
 
 
-TINY = ["--road-length", "400", "--hidden", "2", "--unseen", "1", "--codebook-size", "16", "--quiet"]
+TINY = ["--countdown", "0", "--road-length", "400", "--hidden", "2", "--unseen", "1", "--codebook-size", "16"]
+TINY += ["--quiet"]
 
 
 def test_a_synthetic_person_gets_a_model_of_their_driving(
@@ -101,11 +110,12 @@ def test_a_synthetic_person_gets_a_model_of_their_driving(
 ) -> None:
     out = tmp_path / "me"
     argv = ["model-me", "--name", "sam", "--out", str(out), "--headless", *TINY, "--presets", "stan"]
-    assert main([*argv, "--runs", "3"]) == 0
+    assert main([*argv, "--runs", "4"]) == 0  # two clean runs (0, 2) and two perturbed (1, 3)
     printed = capsys.readouterr().out
     episodes = load(out / "sam-v0")
-    assert len(episodes) == 3 and all(e.metadata.driver_kind == "human" for e in episodes)
-    assert "held out 2" in printed and "validation run:  1" in printed
+    assert len(episodes) == 4 and all(e.metadata.driver_kind == "human" for e in episodes)
+    assert [e.intended_commands is not None for e in episodes] == [False, True, False, True]
+    assert "held out 2" in printed and "validation run:  3" in printed
     report = out / "sam-report"
     for name in ("driving.csv", "similarity.csv", "report.md", "similarity_matrix.png", "sam_commands.png"):
         assert (report / name).is_file(), name

@@ -9,6 +9,7 @@ agents.cascade.activations.CANDIDATE_POOLS and agents.imitation.bc.ACTIVATIONS.
 from __future__ import annotations
 
 import argparse
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -189,6 +190,41 @@ def check_speed_argument(args: argparse.Namespace) -> None:
     from hcs_gym.simulation.config import check_speed
 
     check_speed(args.speed, VehicleParams(), "--speed")
+
+
+def add_drive_window_arguments(parser: argparse.ArgumentParser) -> None:
+    """How the drive window runs (drive, model-me): --speed, --countdown, --input, --headless."""
+    add_speed_argument(parser, DRIVE_SPEED_MPS)
+    parser.add_argument(
+        "--countdown", type=float, default=3.0, metavar="S", help="countdown before each run, s"
+    )
+    parser.add_argument(
+        "--input",
+        choices=("auto", "keyboard", "gamepad"),
+        default="auto",
+        help="auto: a gamepad when one is connected, else the keyboard",
+    )
+    parser.add_argument(
+        "--headless",
+        action="store_true",
+        help="draw off screen, unpaced, with no display (for tests driving with posted key events)",
+    )
+
+
+def check_driver_name(name: str, option: str) -> None:
+    """A driver's name as stored in recordings and file names, else ValueError naming ``option``."""
+    if not re.fullmatch(r"[A-Za-z][\w.-]*", name):
+        raise ValueError(
+            f"driver name {name!r} ({option}) must start with a letter and contain only letters, digits, "
+            "'_', '.', '-'"
+        )
+
+
+def check_drive_window_arguments(args: argparse.Namespace) -> None:
+    """``--speed`` and ``--countdown`` in range, else ValueError naming them."""
+    check_speed_argument(args)
+    if not args.countdown >= 0 or args.countdown > 60:
+        raise ValueError(f"--countdown must be in [0, 60] s, got {args.countdown:g}")
 
 
 def add_perturbation_arguments(parser: argparse.ArgumentParser) -> None:

@@ -3,16 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import re
 
 from agents.commands._options import (
     DRIVE_KEYS_HELP,
-    DRIVE_SPEED_MPS,
     add_dataset_arguments,
+    add_drive_window_arguments,
     add_perturbation_arguments,
-    add_speed_argument,
+    check_drive_window_arguments,
+    check_driver_name,
     check_episode_arguments,
-    check_speed_argument,
     output_path,
     perturbation_of,
     write_mode,
@@ -25,16 +24,7 @@ HELP = "drive HCSDriving-v0 yourself (keyboard or gamepad, real time) and record
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--driver", required=True, metavar="NAME", help="your name, stored as the driver")
     add_dataset_arguments(parser)
-    add_speed_argument(parser, DRIVE_SPEED_MPS)
-    parser.add_argument(
-        "--countdown", type=float, default=3.0, metavar="S", help="countdown before each run, s"
-    )
-    parser.add_argument(
-        "--input",
-        choices=("auto", "keyboard", "gamepad"),
-        default="auto",
-        help="auto: a gamepad when one is connected, else the keyboard",
-    )
+    add_drive_window_arguments(parser)
     parser.add_argument(
         "--steer-rate",
         type=float,
@@ -50,11 +40,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="fraction of the stick's travel around rest that does nothing",
     )
     add_perturbation_arguments(parser)
-    parser.add_argument(
-        "--headless",
-        action="store_true",
-        help="draw off screen, unpaced, with no display (for tests driving with posted key events)",
-    )
     parser.epilog = (
         "Each run waits for Enter, counts down, then the car moves. Arrows or WASD steer and work the "
         "pedals (gas up to +4000 N, brake down to -8000 N). "
@@ -69,15 +54,9 @@ def run(args: argparse.Namespace) -> int:
     from hcs_gym.recording.keyboard import GamepadAxes, RampRates
     from hcs_gym.recording.session import drive_session
 
-    if not re.fullmatch(r"[A-Za-z][\w.-]*", args.driver):
-        raise ValueError(
-            f"driver name {args.driver!r} must start with a letter and contain only "
-            "letters, digits, '_', '.', '-'"
-        )
+    check_driver_name(args.driver, "--driver")
     check_episode_arguments(args)
-    check_speed_argument(args)
-    if not args.countdown >= 0 or args.countdown > 60:
-        raise ValueError(f"--countdown must be in [0, 60] s, got {args.countdown:g}")
+    check_drive_window_arguments(args)
     if not 0 < args.steer_rate <= 10:
         raise ValueError(f"--steer-rate must be in (0, 10] rad/s, got {args.steer_rate:g}")
     rates = RampRates(steer_radps=args.steer_rate, centre_radps=2 * args.steer_rate)

@@ -17,10 +17,16 @@
 from __future__ import annotations
 
 import argparse
-import re
 from pathlib import Path
 
-from agents.commands._options import PRESET_NAMES, add_quiet_argument, listing
+from agents.commands._options import (
+    PRESET_NAMES,
+    add_drive_window_arguments,
+    add_quiet_argument,
+    check_drive_window_arguments,
+    check_driver_name,
+    listing,
+)
 from agents.commands._outputs import check_dataset_dir, check_writable_dir, is_dataset, removed_if_left_empty
 
 HELP = "drive a few runs, get an HCS model of your own driving and see how alike it drives"
@@ -32,8 +38,6 @@ DEFAULT_OUT = Path("runs/model-me")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from agents.model_me.recording import SPEED_MPS
-
     parser.add_argument("--name", required=True, metavar="NAME", help="your name, stored as the driver")
     parser.add_argument(
         "--runs",
@@ -48,16 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--road-length", type=float, default=DEFAULT_ROAD_LENGTH_M, metavar="M", help="length of each road, m"
     )
-    parser.add_argument("--speed", type=float, default=SPEED_MPS, metavar="V", help="start speed, m/s")
-    parser.add_argument(
-        "--input",
-        choices=("auto", "keyboard", "gamepad"),
-        default="auto",
-        help="auto: a gamepad when one is connected, else the keyboard",
-    )
-    parser.add_argument(
-        "--headless", action="store_true", help="draw off screen without pacing (scripted key events only)"
-    )
+    add_drive_window_arguments(parser)
     parser.add_argument(
         "--unseen", type=int, default=DEFAULT_UNSEEN, metavar="N", help="unseen random roads the model drives"
     )
@@ -89,14 +84,10 @@ def check_arguments(args: argparse.Namespace) -> Path:
     from agents.model_me.recording import check_display, dataset_path
     from agents.model_me.split import MIN_RUN_M
     from hcs_gym.checks import check_non_negative_int
-    from hcs_gym.dynamics import DEFAULT_VEHICLE
     from hcs_gym.road import RandomRoadConfig
-    from hcs_gym.simulation.config import check_speed
 
-    if not re.fullmatch(r"[A-Za-z][\w.-]*", args.name):
-        raise ValueError(
-            f"--name {args.name!r} must start with a letter and contain only letters, digits, '_', '.', '-'"
-        )
+    check_driver_name(args.name, "--name")
+    check_drive_window_arguments(args)
     for option in ("runs", "unseen", "train_seed"):
         check_non_negative_int(getattr(args, option), f"--{option.replace('_', '-')}")
     if args.hidden is not None:
@@ -112,7 +103,6 @@ def check_arguments(args: argparse.Namespace) -> Path:
         raise ValueError(f"--road-length {args.road_length:g}: {error}") from None
     if args.road_length < MIN_RUN_M:
         raise ValueError(f"--road-length must be >= {MIN_RUN_M:g} m (a run counts from {MIN_RUN_M:g} m)")
-    check_speed(args.speed, DEFAULT_VEHICLE, "--speed")
     check_writable_dir(args.out, "--out")
     path = dataset_path(args.out, args.name)
     if args.runs:
@@ -124,7 +114,7 @@ def check_arguments(args: argparse.Namespace) -> Path:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agents.model_me.recording import perturbed_run, record_runs, session_perturbs
+    from agents.model_me.recording import perturbed_run, record_runs
     from agents.model_me.report import PersonalReport, driving_table, save_report, similarity_rows
     from agents.model_me.scoring import personal_similarity, roll_out_model, runs_of
     from agents.model_me.split import split_runs
@@ -144,15 +134,15 @@ def run(args: argparse.Namespace) -> int:
                 args.runs,
                 road_length_m=args.road_length,
                 speed_mps=args.speed,
+                countdown_s=args.countdown,
                 headless=args.headless,
                 input_mode=args.input,
             )
         print("\n".join(recorded.lines))
         notes += recorded.notes
     episodes = load(path)
-    can_perturb = session_perturbs()
     print(f"\n== 2. splitting your {len(episodes)} run(s)")
-    split = split_runs(episodes, lambda k: can_perturb and perturbed_run(len(episodes) + k))
+    split = split_runs(episodes, lambda k: perturbed_run(len(episodes) + k))
     print(split.describe())
     notes += split.notes
     for note in split.notes:

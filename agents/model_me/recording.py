@@ -5,29 +5,24 @@ drive``) appended to ``DIR/NAME-v0``, so rerunning ``hcs-gym model-me`` adds run
 dataset. Run ``k`` of the dataset drives the random road of seed :data:`PERSON_ROAD_SEED` + ``k``
 (a new road every run, none of the shipped recordings' roads); every other run
 (:func:`perturbed_run`) has the presets' demonstration perturbations
-(:data:`agents.compare.recipes.DEMONSTRATION_PERTURBATION`) injected into the applied command, the
-person's own command stored as the intended one - when the drive session takes a ``perturbation``
-(:func:`session_perturbs`); otherwise every run is recorded clean and a note says so.
+(:data:`hcs_gym.recording.perturbation.DEMONSTRATION_PERTURBATION`) injected into the applied command,
+the person's own command stored as the intended one.
 
-Without a display the drive window cannot open: :func:`check_display` refuses unless ``headless``
-(the window then draws off screen without pacing, for posted key events - tests and scripts).
+Without a display the drive window cannot open: :func:`check_display` refuses (the drive window's own
+rule, :func:`hcs_gym.recording.session.display_problem`) unless ``headless`` (the window then draws off
+screen without pacing, for posted key events - tests and scripts).
 """
 
 from __future__ import annotations
 
-import inspect
 import os
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+
+from hcs_gym.recording.session import DRIVE_SPEED_MPS
 
 PERSON_ROAD_SEED = 300
 """Random road of the first run of a person's dataset; run k drives seed PERSON_ROAD_SEED + k."""
-SPEED_MPS = 10.0
-"""Start speed of a run, m/s."""
-HEADLESS_DRIVERS = ("dummy", "offscreen")
-"""SDL video drivers that draw nowhere a person can see."""
 
 
 def dataset_path(out: str | os.PathLike[str], name: str) -> Path:
@@ -40,26 +35,14 @@ def perturbed_run(index: int) -> bool:
     return index % 2 == 1
 
 
-def session_perturbs() -> bool:
-    """Whether the drive session can inject perturbations (takes a ``perturbation`` argument)."""
-    from hcs_gym.recording.session import drive_session
-
-    return "perturbation" in inspect.signature(drive_session).parameters
-
-
 def check_display(headless: bool) -> None:
-    """ValueError unless a person can see the drive window (a display, a real SDL video driver) or
-    ``headless`` asks for none."""
-    if headless:
-        return
-    driver = os.environ.get("SDL_VIDEODRIVER", "")
-    no_display = sys.platform.startswith("linux") and not (
-        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-    )
-    if driver in HEADLESS_DRIVERS or no_display:
-        why = f"SDL_VIDEODRIVER={driver}" if driver in HEADLESS_DRIVERS else "no DISPLAY or WAYLAND_DISPLAY"
+    """ValueError unless a person can see the drive window or ``headless`` asks for none."""
+    from hcs_gym.recording.session import display_problem
+
+    problem = None if headless else display_problem()
+    if problem is not None:
         raise ValueError(
-            f"no display to drive in ({why}): run it where a window can open, or pass --headless "
+            f"no display to drive in ({problem}): run it where a window can open, or pass --headless "
             "(off screen, for scripted key events)"
         )
 
@@ -86,27 +69,21 @@ def record_runs(
     n_runs: int,
     *,
     road_length_m: float,
-    speed_mps: float = SPEED_MPS,
+    speed_mps: float = DRIVE_SPEED_MPS,
+    countdown_s: float = 3.0,
     headless: bool = False,
     input_mode: str = "auto",
 ) -> Recorded:
     """Drive ``n_runs`` runs into the dataset ``path`` (appending); Esc or closing the window ends
     the session early (the run in progress is saved)."""
+    from hcs_gym.recording.perturbation import DEMONSTRATION_PERTURBATION
     from hcs_gym.recording.schema import SESSION_ENDED
     from hcs_gym.recording.session import drive_session
 
     recorded = Recorded()
-    can_perturb = session_perturbs()
-    if not can_perturb and n_runs > 1:
-        recorded.notes.append("this drive session injects no perturbations: every run is recorded clean")
     for _ in range(n_runs):
         index = recorded_runs(path)
-        perturbed = can_perturb and perturbed_run(index)
-        extra: dict[str, Any] = {}
-        if perturbed:
-            from agents.compare.recipes import DEMONSTRATION_PERTURBATION
-
-            extra["perturbation"] = DEMONSTRATION_PERTURBATION
+        perturbed = perturbed_run(index)
         result = drive_session(
             name,
             path,
@@ -115,9 +92,10 @@ def record_runs(
             road_length_m=road_length_m,
             mode="append" if index else "create",
             input_mode=input_mode,  # type: ignore[arg-type]
-            env_kwargs={"speed_mps": speed_mps},
+            speed_mps=speed_mps,
+            countdown_s=countdown_s,
             render_mode="rgb_array" if headless else "human",
-            **extra,
+            perturbation=DEMONSTRATION_PERTURBATION if perturbed else None,
         )
         for episode, reason in zip(result.episodes, result.end_reasons, strict=True):
             kind = "perturbed" if perturbed else "clean"
