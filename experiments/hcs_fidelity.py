@@ -5,9 +5,8 @@ For every preset of :mod:`agents.scripted`, its HCS model is made by the one rec
 clean runs on roads 100-102 and the perturbed run from rest on road 103; n_s = n_c = 2, tau = 1,
 delay = the driver's control delay, 10 hidden units at most, the steering deadband
 :func:`agents.imitation.demonstrations.steer_deadband` reads off the demonstrations). The delay is the
-preset's ``delay_steps``; the notes also show the delay
-:func:`agents.imitation.demonstrations.reaction_delay` reads off the recordings (the article's
-"determined experimentally"), which agrees for every preset. Then:
+one :func:`agents.imitation.estimation.estimate_delay` reads off the demonstrations (the article's
+"determined experimentally"); the notes show it beside the preset's true ``delay_steps``. Then:
 
 * **completion / speed**: :func:`hcs_gym.evaluation.evaluate` on ``--roads`` unseen generated 2 km
   roads (random roads ``--road-seed`` ...; default 20 roads from 5000): share of ``road_end``
@@ -37,9 +36,8 @@ import time
 
 import numpy as np
 
-from agents.compare.recipes import preset_agent, preset_representation, shipped_demonstrations
+from agents.compare.recipes import preset_agent, preset_delay, preset_representation, shipped_demonstrations
 from agents.compare.scoring import comparison_roads
-from agents.imitation.demonstrations import reaction_delay
 from agents.imitation.hcs import HCSAgent
 from agents.scripted import PRESETS, HumanLikeDriver, preset
 from hcs_gym.recording.shipped import shipped_dataset
@@ -117,13 +115,14 @@ def main() -> int:
         agent, fit_s = train(name, args.train_seed, args.history, args.hidden)
         models[name] = agent
         rep = agent.representation
-        delay = reaction_delay(shipped_demonstrations(name))
+        delay = preset_delay(name)
         _, driver_speed, _ = closed_loop(preset(name, seed=DRIVER_NOISE_SEED), roads)
         completion, speed, _ = closed_loop(agent, roads)
         ratio = speed / driver_speed
         notes.append(
             f"{name}: n_s={rep.n_s} n_c={rep.n_c} n_r={rep.n_r} tau={rep.tau} delay={rep.delay} "
-            f"(delay_steps {PRESETS[name].delay_steps}, read off the recordings {delay}), "
+            f"(delay_steps {PRESETS[name].delay_steps}; estimated {delay.steps} "
+            f"+/- {delay.uncertainty_steps:.1f}, {delay.method}), "
             f"steering deadband {agent.steer_deadband_rad_:.4f} rad, "
             f"{agent.regressor_.n_hidden_units_} hidden units, fit {fit_s:.1f} s"
         )

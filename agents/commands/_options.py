@@ -165,7 +165,14 @@ def add_representation_arguments(parser: argparse.ArgumentParser, validation_hel
     parser.add_argument("--n-c", type=int, default=2, metavar="N", help="command samples, eq. (33)")
     parser.add_argument("--n-r", type=int, default=15, metavar="N", help="road points, eq. (34)")
     parser.add_argument("--tau", type=int, default=1, metavar="STEPS", help="granularity, eq. (11)")
-    parser.add_argument("--delay", type=int, default=0, metavar="STEPS", help="control delay")
+    parser.add_argument(
+        "--delay",
+        type=delay_argument,
+        default="auto",
+        metavar="STEPS|auto",
+        help="control delay, eq. (11); 'auto': read off the recordings' answers to perturbation pulses "
+        "(0 with a warning when they show none)",
+    )
 
 
 def add_training_arguments(
@@ -191,6 +198,16 @@ def add_training_arguments(
     add_seed_argument(parser, "random_state of training")
     add_out_argument(parser, "model file to write (.npz)", metavar="MODEL")
     add_quiet_argument(parser, "progress bar")
+
+
+def delay_argument(text: str) -> int | str:
+    """``auto`` or a whole number of steps (InputRepresentation checks the value)."""
+    if text == "auto":
+        return text
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected 'auto' or whole steps, got {text!r}") from None
 
 
 def deadband_argument(text: str) -> float | str:

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
-from typing import Any
+import warnings
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 from agents.commands._options import (
     HCS_CANDIDATE_POOLS,
@@ -12,6 +15,9 @@ from agents.commands._options import (
     add_training_arguments,
 )
 from agents.commands._outputs import check_writable_file
+
+if TYPE_CHECKING:
+    from hcs_gym.representation import EpisodeLike, InputRepresentation
 
 HELP = "train an HCS model (input representation + cascade network) on recordings; progress bar"
 
@@ -35,16 +41,41 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_training_arguments(parser, 0.0)
 
 
-def fit_and_save(agent: Any, args: argparse.Namespace) -> None:
-    """Fit ``agent`` (an HCSAgent or BCAgent) on ``args.recordings`` - by ``args.dagger_rounds`` of
-    expert relabelling when > 0 - and save it to ``args.out`` (its directory made if missing); ValueError
-    on bad input."""
-    from agents.imitation.dagger import dagger, expert_for
+def representation_of(args: argparse.Namespace, episodes: Sequence[EpisodeLike]) -> InputRepresentation:
+    """The input representation the options ask for; ``--delay auto`` is read off ``episodes``
+    (:func:`agents.imitation.estimation.estimate_delay`), the estimate printed, and a warning of
+    its fallback printed to stderr."""
+    from agents.imitation.estimation import estimate_delay
+    from hcs_gym.representation import InputRepresentation
+
+    delay = args.delay
+    if delay == "auto":
+        with warnings.catch_warnings(record=True):
+            warnings.simplefilter("always")
+            estimate = estimate_delay(episodes)
+        if estimate.warning is not None:
+            print(f"warning: {estimate.warning}", file=sys.stderr)
+        print(f"control delay read off the recordings: {estimate.describe()}")
+        delay = estimate.steps
+    return InputRepresentation(args.n_s, args.n_c, args.n_r, args.tau, delay)
+
+
+def load_recordings(args: argparse.Namespace) -> list[EpisodeLike]:
+    """The episodes of ``args.recordings``; ValueError on a bad ``--dagger-rounds`` first."""
     from agents.imitation.demonstrations import load_episodes
 
     if args.dagger_rounds < 0:
         raise ValueError(f"--dagger-rounds must be >= 0, got {args.dagger_rounds}")
-    episodes = load_episodes(args.recordings)
+    return load_episodes(args.recordings)
+
+
+def fit_and_save(agent: Any, args: argparse.Namespace, episodes: Sequence[EpisodeLike]) -> None:
+    """Fit ``agent`` (an HCSAgent or BCAgent) on ``episodes`` (:func:`load_recordings`) - by
+    ``args.dagger_rounds`` of expert relabelling when > 0 - and save it to ``args.out`` (its directory
+    made if missing); ValueError on bad input."""
+    from agents.imitation.dagger import dagger, expert_for
+    from agents.imitation.demonstrations import load_episodes
+
     validation = None if args.validation is None else load_episodes(args.validation)
     if args.dagger_rounds:
         dagger(agent, expert_for(episodes), episodes, args.dagger_rounds, validation)
@@ -56,11 +87,11 @@ def fit_and_save(agent: Any, args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from agents.imitation.hcs import HCSAgent
-    from hcs_gym.representation import InputRepresentation
 
     check_writable_file(args.out, "--out")
     start = time.perf_counter()
-    representation = InputRepresentation(args.n_s, args.n_c, args.n_r, args.tau, args.delay)
+    episodes = load_recordings(args)
+    representation = representation_of(args, episodes)
     agent = HCSAgent(
         representation,
         max_hidden_units=args.hidden,
@@ -71,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
         verbose=not args.quiet,
         steer_deadband_rad=args.steer_deadband,
     )
-    fit_and_save(agent, args)
+    fit_and_save(agent, args, episodes)
     summary = agent.training_
     seconds = time.perf_counter() - start
     print(f"{agent.describe()}; {summary['n_samples']} samples of {summary['n_episodes']} episodes")

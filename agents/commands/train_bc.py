@@ -7,7 +7,7 @@ from pathlib import Path
 
 from agents.commands._options import BC_ACTIVATIONS, add_representation_arguments, add_training_arguments
 from agents.commands._outputs import check_writable_file
-from agents.commands.train import fit_and_save
+from agents.commands.train import fit_and_save, load_recordings, representation_of
 
 HELP = "train a behaviour-cloning MLP on recordings (the HCS agent's representation and targets)"
 
@@ -48,9 +48,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from agents.imitation.bc import BCAgent
     from agents.imitation.hcs import HCSAgent
-    from hcs_gym.representation import InputRepresentation
 
     check_writable_file(args.out, "--out")
+    episodes = load_recordings(args)
     params = {
         **({} if args.steer_deadband is None else {"steer_deadband_rad": args.steer_deadband}),
         "activation": args.activation,
@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         matched_weights = int(hcs_model.regressor_.n_weights_)
         agent = BCAgent.matching(hcs_model, depth=args.depth, **params)
     else:
-        representation = InputRepresentation(args.n_s, args.n_c, args.n_r, args.tau, args.delay)
+        representation = representation_of(args, episodes)
         agent = BCAgent(
             representation,
             hidden_layers=args.hidden_layers,
@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
             depth=args.depth,
             **params,
         )
-    fit_and_save(agent, args)
+    fit_and_save(agent, args, episodes)
     summary = agent.training_
     print(f"{agent.describe()}; {summary['n_samples']} samples of {summary['n_episodes']} episodes")
     if summary["matched_cascade_weights"] is not None:

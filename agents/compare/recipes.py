@@ -8,9 +8,9 @@ used for the HCS model and, unchanged, for the BC model of the same driver:
   random roads 100, 101, ... with held command pulses injected (DART; 0.01 rad / 800 N, held 1 s,
   on half the windows), the driver's intended command stored as the training target;
 * representation: n_s = n_c = 2, all 15 road points, tau = 1 (a decision every step), delay = the
-  preset's known control delay ``delay_steps`` (which
-  :func:`agents.imitation.demonstrations.reaction_delay` recovers exactly from each preset's shipped
-  recordings);
+  control delay :func:`agents.imitation.estimation.estimate_delay` reads off the preset's shipped
+  demonstrations (:func:`preset_delay`; the same estimator a person's recordings get - it finds each
+  preset's known ``delay_steps``);
 * the HCS model (:func:`preset_agent`): at most :data:`HIDDEN_UNITS` hidden units, and the
   steering deadband read off its demonstrations (``steer_deadband_rad="auto"``,
   :func:`agents.imitation.demonstrations.steer_deadband`: 0 for the smooth presets, ~0.012 rad for
@@ -25,9 +25,11 @@ anything (``hcs-gym demo``, ``experiments/hcs_fidelity.py``): the preset's clean
 
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from agents.imitation.estimation import DelayEstimate, estimate_delay
 from agents.imitation.hcs import HCSAgent
 from agents.scripted import PRESETS, preset
 from hcs_gym.recording import DatasetError, DriverInfo, Perturbation, load, record
@@ -53,9 +55,20 @@ def check_preset(name: str) -> str:
     return name
 
 
+@lru_cache(maxsize=32)
+def _delay_of(datasets: tuple[Path, ...]) -> DelayEstimate:
+    return estimate_delay(datasets)
+
+
+def preset_delay(name: str) -> DelayEstimate:
+    """The control delay read off preset ``name``'s shipped demonstrations
+    (:func:`agents.imitation.estimation.estimate_delay`), computed once per set of datasets."""
+    return _delay_of(tuple(path.resolve() for path in shipped_demonstrations(name)))
+
+
 def preset_representation(name: str) -> InputRepresentation:
     """The input representation of ``name``'s models (module docstring)."""
-    return InputRepresentation(n_s=2, n_c=2, n_r=15, tau=1, delay=PRESETS[check_preset(name)].delay_steps)
+    return InputRepresentation(n_s=2, n_c=2, n_r=15, tau=1, delay=preset_delay(check_preset(name)).steps)
 
 
 def preset_agent(

@@ -2,9 +2,10 @@
 
 :func:`load_episodes` reads dataset paths (``hcs_gym.recording.load``) and/or episode objects;
 :func:`training_set` turns episodes into the (X, y) samples of an eq. (11) input representation
-(:meth:`hcs_gym.representation.InputRepresentation.training_pairs`); :func:`reaction_delay` and
-:func:`steer_deadband` read the driver's control delay (steps) and steering deadband (rad) off the
-recordings; :func:`driver_name` is the driver an episode's metadata names.
+(:meth:`hcs_gym.representation.InputRepresentation.training_pairs`); :func:`steer_deadband` reads
+the driver's steering deadband (rad) off the recordings (its control delay:
+:func:`agents.imitation.estimation.estimate_delay`); :func:`driver_name` is the driver an episode's
+metadata names.
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from hcs_gym.layout import COMMAND_SLICE
 from hcs_gym.representation import EpisodeLike, InputRepresentation
 
 EpisodeSource = EpisodeLike | str | os.PathLike[str]
@@ -39,28 +39,13 @@ def load_episodes(sources: EpisodeSource | Iterable[EpisodeSource]) -> list[Epis
     return episodes
 
 
-def reaction_delay(episodes: EpisodeSource | Iterable[EpisodeSource]) -> int:
-    """A driver's control delay (steps) read off its recordings - the article's "determined
-    experimentally": the median over episodes of the first step whose command (the intended one of
-    a perturbed recording) differs from the reset's, i.e. how long the driver took to react once the
-    road appeared. For the scripted presets it is exactly their ``delay_steps`` (they hold the reset
-    command until their first perception has passed); for a person it is the first reaction time.
-    ValueError if no episode shows a change of command."""
-    lags = []
-    for episode in load_episodes(episodes):
-        intended = getattr(episode, "intended_commands", None)
-        commands = np.asarray(episode.commands if intended is None else intended)
-        reset = np.asarray(episode.observations)[0, COMMAND_SLICE]
-        changed = np.flatnonzero(np.any(commands != reset, axis=1))
-        if changed.size:
-            lags.append(int(changed[0]))
-    if not lags:
-        raise ValueError("no episode changes its command: the driver's reaction delay cannot be read")
-    return int(np.median(lags))
-
-
 HELD_SHARE = 0.1
 """Share of steering changes that must be exactly zero before :func:`steer_deadband` reads one."""
+
+
+RAMP_SHARE = 0.5
+"""Share of steering changes next to a same-sign change (the step before or after) above which the
+steering ramps - a key held, a rate-limited hand - and :func:`steer_deadband` reads no deadband."""
 
 
 def steer_deadband(episodes: EpisodeSource | Iterable[EpisodeSource]) -> float:
@@ -68,20 +53,28 @@ def steer_deadband(episodes: EpisodeSource | Iterable[EpisodeSource]) -> float:
     steering changes at the steps where the command changes (the driver's decisions; the intended
     commands of a perturbed recording), when at least :data:`HELD_SHARE` of those decisions leave
     the steering exactly unchanged - corrections below the deadband are not made, so the smallest
-    ones made mark it; else 0 (continuous steering). On the presets it reads 0.0120 rad for oliver
-    (true 0.012), 0.0061 for tim (true 0.006) and 0 for the others. ValueError without commands."""
-    changes = []
+    ones made mark it - and the steering moves by jumps: a ramp (a key held: a change at every step,
+    more than :data:`RAMP_SHARE` of the changes next to one of the same sign) is not a deadband. Else
+    0 (continuous or ramped steering). On the presets it reads 0.0120 rad for oliver (true 0.012),
+    0.0061 for tim (true 0.006) and 0 for the others. ValueError without commands."""
+    changes, ramped, moved_total = [], 0, 0
     for episode in load_episodes(episodes):
         intended = getattr(episode, "intended_commands", None)
         commands = np.asarray(episode.commands if intended is None else intended, dtype=np.float64)
         steps = np.diff(commands, axis=0)
         deciding = np.any(steps != 0.0, axis=1)
         changes.append(np.abs(steps[deciding, 0]))
+        sign = np.sign(steps[:, 0])
+        same = np.zeros(sign.size, dtype=bool)
+        same[1:] |= (sign[1:] != 0.0) & (sign[1:] == sign[:-1])
+        same[:-1] |= (sign[:-1] != 0.0) & (sign[:-1] == sign[1:])
+        ramped += int(np.count_nonzero(same))
+        moved_total += int(np.count_nonzero(sign))
     steer = np.concatenate(changes) if changes else np.zeros(0)
     if steer.size == 0:
         raise ValueError("no episode changes its command: the driver's steering deadband cannot be read")
     moved = steer[steer > 0.0]
-    if moved.size == 0 or np.mean(steer == 0.0) < HELD_SHARE:
+    if moved.size == 0 or np.mean(steer == 0.0) < HELD_SHARE or ramped > RAMP_SHARE * moved_total:
         return 0.0
     return float(np.percentile(moved, 1))
 
@@ -100,7 +93,6 @@ def training_set(
         representation.training_pairs(episode, _source_name(episode, i)) for i, episode in enumerate(episodes)
     ]
     return np.concatenate([x for x, _ in pairs]), np.concatenate([y for _, y in pairs])
-
 
 
 def driver_name(episode: EpisodeLike) -> str:

@@ -1,0 +1,311 @@
+"""Synthetic test drivers whose control laws differ from every preset's (:mod:`agents.scripted`).
+
+They exist to check that what is read off recordings - the control delay, the deadband
+(:mod:`agents.imitation.estimation`) - and the imitation recipe work for drivers they were not tuned
+on; nothing is chosen by looking at their results. Each has a known pure delay ``delay_steps`` (its
+command at step k is decided from the observation o_{k - delay_steps}, the presets' convention, so
+the representation's delay is ``delay_steps``), motor noise and parameters, and Stable-Baselines3's
+``predict``; the per-car memory travels in ``state``, so a batch of cars drives like single cars.
+
+* :class:`TwoPointDriver` - Salvucci & Gray's two-point visual steering model (2004): the steering
+  rate is ``k_far * d(theta_far)/dt + k_near * d(theta_near)/dt + k_int * theta_near``, theta the
+  visual angles of a near point (fixed distance) and a far point (fixed time headway) on the road
+  median; a PI speed loop toward a comfortable speed for the bends ahead.
+* :class:`IntermittentDriver` - an intermittent (act-then-wait) controller: when its planned
+  steering - a Stanley law (a share of the heading error plus ``atan(gain * offset / speed)`` and
+  the curvature feed-forward) - differs from the wheel by more than a threshold, or after a longest
+  wait, it moves the wheel there in a ballistic ramp, then waits a refractory time before it looks
+  again; its pedal is a PI speed loop whose setting is renewed at each look.
+
+Noise is a pure function of ``seed``, the episode's first observation and the step (the presets'
+hashed normals), so a driver reproduces an episode exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from agents.scripted import _episode_keys, _standard_normals, curvature_ahead, point_ahead, preview_points
+from hcs_gym.dynamics import DEFAULT_VEHICLE
+from hcs_gym.layout import (
+    COMMAND_SLICE,
+    DT_S,
+    FORCE_MAX_N,
+    FORCE_MIN_N,
+    OBS_SIZE,
+    OBS_V_ETA,
+    STEER_LIMIT_RAD,
+)
+
+
+class DelayedDriverState(NamedTuple):
+    """Per-car memory (n cars): the last ``delay + 2`` observations, steps, held command, extras."""
+
+    history: np.ndarray
+    """(n, delay + 2, 35) float32: o_k, o_{k-1}, ... (the first observation repeated before it)."""
+    steps: np.ndarray
+    """(n,) int64: steps driven in this episode."""
+    command: np.ndarray
+    """(n, 2) float64: the command being applied."""
+    memory: np.ndarray
+    """(n, 4) float64: the law's own variables (integrators, targets, timers)."""
+    noise_key: np.ndarray
+    """(n,) uint64: key of this episode's motor noise."""
+
+
+@dataclass(frozen=True)
+class SpeedLoop:
+    """PI speed control toward the comfortable speed for the bends ahead (units in the names)."""
+
+    preferred_speed_mps: float = 24.0
+    lat_accel_mps2: float = 3.0
+    kp_n_per_mps: float = 900.0
+    ki_n_per_m: float = 120.0
+
+    def target(self, observations: np.ndarray) -> np.ndarray:
+        """(n,) m/s: the preferred speed, lowered to ``sqrt(a_lat / |curvature|)`` of the sharpest
+        bend in the preview."""
+        curvature, _ = curvature_ahead(preview_points(observations))
+        bend = np.sqrt(self.lat_accel_mps2 / np.maximum(np.abs(curvature).max(axis=1), 1e-9))
+        return np.minimum(self.preferred_speed_mps, bend)
+
+    def force(self, observations: np.ndarray, integral: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(force N, updated integral of the speed error m) for a decision on ``observations``."""
+        error = self.target(observations) - observations[:, OBS_V_ETA]
+        integral = np.clip(integral + error * DT_S, -20.0, 20.0)
+        force = self.kp_n_per_mps * error + self.ki_n_per_m * integral
+        force = force + DEFAULT_VEHICLE.resistance_n(observations[:, OBS_V_ETA])
+        return force, integral
+
+
+class _DelayedDriver:
+    """Shared SB3 machinery: keep the history, perceive o_{k - delay}, hold the start command until
+    the first perception, add motor noise; subclasses give :meth:`_decide`."""
+
+    def __init__(self, delay_steps: int, steer_noise_rad: float, force_noise_n: float, seed: int) -> None:
+        if isinstance(delay_steps, bool) or not isinstance(delay_steps, int | np.integer) or delay_steps < 0:
+            raise ValueError(f"delay_steps must be an int >= 0, got {delay_steps!r}")
+        for name, value in (("steer_noise_rad", steer_noise_rad), ("force_noise_n", force_noise_n)):
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        self.delay_steps = int(delay_steps)
+        self.steer_noise_rad = float(steer_noise_rad)
+        self.force_noise_n = float(force_noise_n)
+        self.seed = int(seed)
+        self.params: dict[str, Any] = {
+            "delay_steps": self.delay_steps,
+            "steer_noise_rad": self.steer_noise_rad,
+            "force_noise_n": self.force_noise_n,
+        }
+        """The driver's true parameters (recorded in a dataset's metadata)."""
+
+    def initial_state(self, observations: np.ndarray) -> DelayedDriverState:
+        obs = np.asarray(observations, dtype=np.float32)
+        n = len(obs)
+        return DelayedDriverState(
+            history=np.repeat(obs[:, None, :], self.delay_steps + 2, axis=1),
+            steps=np.zeros(n, dtype=np.int64),
+            command=obs[:, COMMAND_SLICE].astype(np.float64),
+            memory=np.zeros((n, 4)),
+            noise_key=_episode_keys(self.seed, obs),
+        )
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: DelayedDriverState | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, DelayedDriverState]:
+        """SB3-style: (35,) -> (2,) or (n, 35) -> (n, 2) float32 commands, and the new state."""
+        obs = np.asarray(observation, dtype=np.float32)
+        single = obs.ndim == 1
+        batch = obs[None, :] if single else obs
+        if batch.ndim != 2 or batch.shape[1] != OBS_SIZE:
+            raise ValueError(f"observation must have shape ({OBS_SIZE},) or (n, {OBS_SIZE}), got {obs.shape}")
+        n = len(batch)
+        if state is None:
+            state = self.initial_state(batch)
+        else:
+            state = DelayedDriverState(*state)
+            if len(state.steps) != n:
+                raise ValueError(f"state is for {len(state.steps)} cars, the observation for {n}")
+            starting = (
+                np.zeros(n, bool)
+                if episode_start is None
+                else np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (n,))
+            )
+            if starting.any():
+                fresh = self.initial_state(batch)
+                state = DelayedDriverState(
+                    *(
+                        np.where(starting.reshape((n,) + (1,) * (old.ndim - 1)), new, old)
+                        for old, new in zip(state, fresh, strict=True)
+                    )
+                )
+        history = np.concatenate([batch[:, None, :], state.history[:, :-1]], axis=1)
+        command, memory = state.command.copy(), state.memory.copy()
+        live = np.flatnonzero(state.steps >= self.delay_steps)
+        if live.size:
+            seen = history[live, self.delay_steps].astype(np.float64)
+            before = history[live, self.delay_steps + 1].astype(np.float64)
+            noise = _standard_normals(state.noise_key[live], state.steps[live])
+            command[live], memory[live] = self._decide(seen, before, command[live], memory[live], noise)
+            command[:, 0] = np.clip(command[:, 0], -STEER_LIMIT_RAD, STEER_LIMIT_RAD)
+            command[:, 1] = np.clip(command[:, 1], FORCE_MIN_N, FORCE_MAX_N)
+        new_state = DelayedDriverState(history, state.steps + 1, command, memory, state.noise_key)
+        action = command.astype(np.float32)
+        return (action[0] if single else action), new_state
+
+    def _decide(
+        self, seen: np.ndarray, before: np.ndarray, command: np.ndarray, memory: np.ndarray, noise: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+
+def _visual_angle(observations: np.ndarray, distance_m: np.ndarray) -> np.ndarray:
+    """(n,) rad: the angle, from the car's heading, of the median point ``distance_m`` ahead."""
+    point = point_ahead(preview_points(observations), distance_m)
+    return np.arctan2(point[:, 1], point[:, 0])
+
+
+class TwoPointDriver(_DelayedDriver):
+    """Salvucci & Gray's two-point steering (module docstring) on the perceived o_{k - delay}:
+    ``delta_k = delta_{k-1} + k_far d(theta_far) + k_near d(theta_near) + k_int theta_near dt`` plus
+    motor noise ``steer_noise_rad`` per step (a random walk of the hands, corrected by the loop);
+    the near point lies ``near_m`` ahead, the far point ``far_time_s * v`` ahead (10 .. 100 m); the
+    pedal is :class:`SpeedLoop` plus noise ``force_noise_n``. memory[:, 0]: the speed integral."""
+
+    def __init__(
+        self,
+        delay_steps: int = 10,
+        k_far: float = 1.0,
+        k_near: float = 0.6,
+        k_int: float = 0.6,
+        near_m: float = 8.0,
+        far_time_s: float = 1.6,
+        speed: SpeedLoop = SpeedLoop(preferred_speed_mps=22.0, lat_accel_mps2=2.5),
+        steer_noise_rad: float = 0.0003,
+        force_noise_n: float = 60.0,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(delay_steps, steer_noise_rad, force_noise_n, seed)
+        self.k_far, self.k_near, self.k_int = float(k_far), float(k_near), float(k_int)
+        self.near_m, self.far_time_s, self.speed = float(near_m), float(far_time_s), speed
+        self.params.update(k_far=k_far, k_near=k_near, k_int=k_int, near_m=near_m, far_time_s=far_time_s)
+        self.params.update(speed=vars(speed))
+
+    def _angles(self, observations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        far = np.clip(self.far_time_s * np.maximum(observations[:, OBS_V_ETA], 0.0), 10.0, 100.0)
+        near = np.full(len(observations), self.near_m)
+        return _visual_angle(observations, near), _visual_angle(observations, far)
+
+    def _decide(
+        self, seen: np.ndarray, before: np.ndarray, command: np.ndarray, memory: np.ndarray, noise: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        near, far = self._angles(seen)
+        near_before, far_before = self._angles(before)
+        steer = (
+            command[:, 0]
+            + self.k_far * (far - far_before)
+            + self.k_near * (near - near_before)
+            + self.k_int * near * DT_S
+            + self.steer_noise_rad * noise[:, 0]
+        )
+        force, memory[:, 0] = self.speed.force(seen, memory[:, 0])
+        return np.column_stack([steer, force + self.force_noise_n * noise[:, 1]]), memory
+
+
+class IntermittentDriver(_DelayedDriver):
+    """An act-then-wait driver (module docstring) on the perceived o_{k - delay}.
+
+    When waiting is over (``refractory_s`` after the last move ended) it checks the path: if the
+    Stanley steering (:meth:`stanley`) differs from the wheel by more than
+    ``threshold_rad``, or ``max_wait_s`` has passed, it sets that steering (plus motor noise
+    ``steer_noise_rad``) as its target and ramps the wheel there at ``ramp_radps``; its pedal
+    setting (:class:`SpeedLoop` plus noise ``force_noise_n``) is renewed at each check.
+    memory[:, 0] speed integral, [:, 1] steering target, [:, 2] steps since the last check,
+    [:, 3] 1 while a move is under way.
+    """
+
+    def __init__(
+        self,
+        delay_steps: int = 7,
+        stanley_gain: float = 0.8,
+        heading_gain: float = 0.5,
+        threshold_rad: float = 0.004,
+        refractory_s: float = 0.2,
+        max_wait_s: float = 0.6,
+        ramp_radps: float = 0.4,
+        speed: SpeedLoop = SpeedLoop(preferred_speed_mps=21.0, lat_accel_mps2=3.5),
+        steer_noise_rad: float = 0.002,
+        force_noise_n: float = 100.0,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(delay_steps, steer_noise_rad, force_noise_n, seed)
+        self.stanley_gain, self.threshold_rad = float(stanley_gain), float(threshold_rad)
+        self.heading_gain = float(heading_gain)
+        self.refractory_steps = round(refractory_s / DT_S)
+        self.max_wait_steps = round(max_wait_s / DT_S)
+        self.ramp_rad = float(ramp_radps) * DT_S
+        self.speed = speed
+        self.params.update(
+            stanley_gain=stanley_gain,
+            heading_gain=heading_gain,
+            threshold_rad=threshold_rad,
+            refractory_s=refractory_s,
+        )
+        self.params.update(max_wait_s=max_wait_s, ramp_radps=ramp_radps, speed=vars(speed))
+
+    def stanley(self, observations: np.ndarray) -> np.ndarray:
+        """(n,) rad: the Stanley steering ``heading_gain * psi + atan(stanley_gain * e / (v + 1)) +
+        L kappa`` of a batch of observations - the median's heading psi, offset e (m) and curvature
+        kappa at the car from a parabola through the first three preview points, L the wheelbase."""
+        points = preview_points(observations)[:, :3]
+        x, y = points[..., 0], points[..., 1]
+        design = np.stack([np.ones_like(x), x, x * x], axis=-1)  # (n, 3, 3): y = e + b x + c x^2
+        e, slope, bend = np.linalg.solve(design, y[..., None])[..., 0].T
+        speed = np.maximum(observations[:, OBS_V_ETA], 0.0)
+        wheelbase = DEFAULT_VEHICLE.wheelbase_m
+        heading = self.heading_gain * np.arctan(slope)
+        return heading + np.arctan(self.stanley_gain * e / (speed + 1.0)) + wheelbase * 2.0 * bend
+
+    def _decide(
+        self, seen: np.ndarray, before: np.ndarray, command: np.ndarray, memory: np.ndarray, noise: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        moving = memory[:, 3] > 0.0
+        memory[:, 2] += 1.0
+        checking = ~moving & (memory[:, 2] >= self.refractory_steps)
+        wanted = np.clip(
+            self.stanley(seen) + self.steer_noise_rad * noise[:, 0], -STEER_LIMIT_RAD, STEER_LIMIT_RAD
+        )
+        act = checking & (
+            (np.abs(wanted - command[:, 0]) > self.threshold_rad) | (memory[:, 2] >= self.max_wait_steps)
+        )
+        memory[act, 1], memory[act, 3], memory[act, 2] = wanted[act], 1.0, 0.0
+        force, integral = self.speed.force(seen, memory[:, 0])
+        memory[checking, 0] = integral[checking]
+        command[checking, 1] = force[checking] + self.force_noise_n * noise[checking, 1]
+        moving = memory[:, 3] > 0.0
+        step = np.clip(memory[:, 1] - command[:, 0], -self.ramp_rad, self.ramp_rad)
+        command[moving, 0] += step[moving]
+        done = moving & (np.abs(memory[:, 1] - command[:, 0]) < 1e-12)
+        memory[done, 3], memory[done, 2] = 0.0, 0.0
+        return command, memory
+
+
+TEST_DRIVERS: dict[str, type[_DelayedDriver]] = {
+    "two_point": TwoPointDriver,
+    "intermittent": IntermittentDriver,
+}
+"""The test drivers by name (default parameters: delays 10 and 7 steps)."""
+
+
+def make_test_driver(name: str, seed: int = 0, **params: Any) -> _DelayedDriver:
+    """Test driver ``name`` (:data:`TEST_DRIVERS`) with motor-noise seed ``seed`` and ``params``."""
+    if name not in TEST_DRIVERS:
+        raise ValueError(f"unknown test driver {name!r}; test drivers: {', '.join(TEST_DRIVERS)}")
+    return TEST_DRIVERS[name](seed=seed, **params)

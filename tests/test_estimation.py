@@ -1,0 +1,146 @@
+"""A driver's delay and deadband read off its recordings (agents.imitation.estimation)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.compare.recipes import (
+    DEMONSTRATION_PERTURBATION,
+    preset_delay,
+    preset_representation,
+    shipped_demonstrations,
+)
+from agents.imitation.demonstrations import steer_deadband
+from agents.imitation.estimation import FALLBACK_DELAY_STEPS, estimate_deadband, estimate_delay, hold_steps
+from agents.scripted import PRESETS
+from agents.test_drivers import TEST_DRIVERS, make_test_driver
+from hcs_gym.layout import OBS_SIZE
+from hcs_gym.recording import DriverInfo, record
+
+
+@dataclass
+class Arrays:
+    """An episode as bare arrays (what the estimators read)."""
+
+    observations: np.ndarray
+    commands: np.ndarray
+    intended_commands: np.ndarray | None = None
+
+
+def pulses(n_steps: int, seed: int, hold: int = 50) -> np.ndarray:
+    """(n_steps,) held steering pulses on half the windows, 0.01 rad."""
+    rng = np.random.default_rng(seed)
+    windows = rng.normal(0.0, 0.01, n_steps // hold + 1) * (rng.random(n_steps // hold + 1) < 0.5)
+    return np.repeat(windows, hold)[:n_steps]
+
+
+def arrays(
+    steer: np.ndarray, applied_steer: np.ndarray | None = None, force: np.ndarray | None = None
+) -> Arrays:
+    force = np.full(steer.size, 500.0) if force is None else force
+    intended = np.column_stack([steer, force])
+    applied = intended if applied_steer is None else np.column_stack([applied_steer, force])
+    observations = np.zeros((steer.size + 1, OBS_SIZE), np.float32)
+    return Arrays(observations, applied, None if applied_steer is None else intended)
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_every_preset_delay_is_read_off_its_shipped_recordings(name: str) -> None:
+    estimate = estimate_delay(shipped_demonstrations(name))
+    assert abs(estimate.steps - PRESETS[name].delay_steps) <= 1, estimate
+    assert estimate.method == "perturbation response" and estimate.warning is None
+    assert estimate.uncertainty_steps > 0.0 and estimate.peak_quality >= 4.0
+    assert estimate.hold_steps == PRESETS[name].tau_steps  # the commonest run of unchanged commands
+
+
+def test_the_recipe_uses_the_estimate_once_per_dataset() -> None:
+    first = preset_delay("oliver")
+    assert preset_delay("oliver") is first  # cached
+    assert preset_representation("oliver").delay == first.steps
+
+
+def test_a_decision_clock_is_found_only_on_regular_holds() -> None:
+    held = np.repeat(np.arange(40.0) * 0.01, 5)  # a new value every 5 steps, from step 0
+    assert hold_steps([arrays(np.r_[np.zeros(3), held])]) == (5, True, 3)
+    ramp = np.r_[np.zeros(20), np.arange(1, 11) * 0.01, np.full(7, 0.1), np.arange(9, -1, -1) * 0.01]
+    assert hold_steps([arrays(ramp)])[:2] == (1, False)
+
+
+def test_white_noise_steering_gives_the_fallback_with_a_warning() -> None:
+    rng = np.random.default_rng(0)
+    n = 6000
+    steer = rng.normal(0.0, 0.01, n)  # answers nothing
+    episode = arrays(steer, steer + pulses(n, 1))
+    with pytest.warns(UserWarning, match="no clear delay.*using delay 0"):
+        estimate = estimate_delay([episode])
+    assert estimate.steps == FALLBACK_DELAY_STEPS and estimate.method == "fallback"
+    assert estimate.warning is not None and "record perturbed runs" in estimate.warning
+    with pytest.warns(UserWarning, match="no clear delay"):  # unperturbed runs cannot pin it
+        assert estimate_delay([arrays(steer)]).method == "fallback"
+
+
+def test_a_delayed_answer_to_pulses_is_found() -> None:
+    """Intended steering that answers each pulse edge 9 steps after it is first seen: delay 9."""
+    rng = np.random.default_rng(2)
+    n, delay = 8000, 9
+    pulse = pulses(n, 3)
+    edges = np.diff(pulse, prepend=0.0)
+    answer = np.convolve(edges, -0.3 * np.exp(-np.arange(30) / 8.0))[:n]
+    change = np.r_[np.zeros(delay + 1), answer[: n - delay - 1]] + rng.normal(0.0, 1e-4, n)
+    steer = np.cumsum(change)
+    estimate = estimate_delay([arrays(steer, steer + pulse)])
+    assert estimate.steps == delay and estimate.method == "perturbation response"
+
+
+@pytest.mark.xfail(strict=True, reason="measured once: 2 x 600 m perturbed runs give delay 1 for 10")
+def test_a_test_driver_delay_is_recovered(tmp_path: Path) -> None:
+    driver = make_test_driver("two_point", seed=1)
+    runs = record(
+        driver,
+        DriverInfo.of(driver, "two_point", "scripted"),
+        tmp_path / "two-point",
+        n_episodes=2,
+        road_seed=300,
+        road_length_m=600.0,
+        perturbation=DEMONSTRATION_PERTURBATION,
+        progress=False,
+    )
+    assert abs(estimate_delay(runs).steps - driver.delay_steps) <= 1
+
+
+def test_test_drivers_are_batched_like_single_cars_and_hold_until_they_perceive() -> None:
+    rng = np.random.default_rng(4)
+    obs = rng.normal(0.0, 1.0, (2, OBS_SIZE)).astype(np.float32)
+    obs[:, 1] = 20.0
+    obs[:, 5:20] = np.arange(1, 16) * 100.0 / 15.0  # preview points ahead
+    for name in TEST_DRIVERS:
+        driver = make_test_driver(name, seed=5)
+        batch, _ = driver.predict(obs)
+        single = [driver.predict(o)[0] for o in obs]
+        np.testing.assert_array_equal(batch, np.stack(single))
+        if driver.delay_steps > 0:  # nothing perceived yet: the start command is held
+            np.testing.assert_array_equal(batch, obs[:, 3:5])
+    with pytest.raises(ValueError, match="unknown test driver"):
+        make_test_driver("nobody")
+    with pytest.raises(ValueError, match="delay_steps"):
+        make_test_driver("two_point", delay_steps=-1)
+
+
+def test_the_deadband_of_oliver_and_stan_and_not_of_a_keyboard_ramp() -> None:
+    assert 0.012 <= estimate_deadband(shipped_demonstrations("oliver")) <= 0.0123
+    assert estimate_deadband(shipped_demonstrations("stan")) == 0.0
+    # a key held: the steering ramps 0.01 rad a step, re-centres 0.02 a step, rests at 0 in between
+    taps = []
+    for length in (3, 8, 5, 12, 6) * 6:
+        up = np.arange(1, length + 1) * 0.01
+        down = np.maximum(up[-1] - np.arange(1, length // 2 + 2) * 0.02, 0.0)
+        taps.append(np.r_[np.zeros(15), up, down])
+    steer = np.concatenate(taps)
+    pedal = 500.0 + np.random.default_rng(6).normal(0.0, 50.0, steer.size)  # a decision every step
+    ramp = arrays(steer, force=pedal)
+    assert np.mean(np.diff(steer) == 0.0) > 0.1  # the old rule's held share is met
+    assert steer_deadband([ramp]) == 0.0
