@@ -1,7 +1,7 @@
 """The "model yourself" recipe on drivers it was not tuned on: completion, speed and sigma / ceiling.
 
 For each driver of ``--drivers`` (the scripted presets by default; test drivers by name, through
-``agents.test_drivers.test_driver(name, seed)``), an HCS model is made
+:func:`agents.test_drivers.make_test_driver`), an HCS model is made
 by the recipe a person gets from ``hcs-gym model-me``: the control delay and steering deadband read
 off the driver's demonstrations (:func:`agents.model_me.training.estimated_settings`), then
 :func:`agents.model_me.training.personal_agent` (n_s = n_c = 2, n_r = 15, tau = 1, at most 10 hidden
@@ -41,6 +41,7 @@ from agents.imitation.demonstrations import steer_deadband
 from agents.imitation.hcs import HCSAgent
 from agents.model_me.training import estimated_settings, personal_agent
 from agents.scripted import PRESETS, preset
+from agents.test_drivers import make_test_driver
 from hcs_gym.recording import DriverInfo, load, record
 from hcs_gym.recording.shipped import shipped_dataset
 from hcs_gym.reporting import (
@@ -75,11 +76,7 @@ def driver_policy(name: str, seed: int) -> Any:
     """The scripted driver ``name`` with motor-noise seed ``seed``: a preset, or a test driver."""
     if name in PRESETS:
         return preset(name, seed=seed)
-    try:
-        test_drivers = importlib.import_module("agents.test_drivers")
-    except ImportError:
-        raise ValueError(f"unknown driver {name!r}: not a preset ({', '.join(PRESETS)})") from None
-    return test_drivers.test_driver(name, seed)
+    return make_test_driver(name, seed)
 
 
 def datasets(name: str, out: Path) -> dict[str, Path]:

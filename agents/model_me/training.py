@@ -9,6 +9,7 @@ steps, deadband in rad, and notes on how they were read); :func:`personal_agent`
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -26,18 +27,20 @@ TAU = 1
 
 def estimated_settings(episodes: Sequence[Any]) -> tuple[int, float, list[str]]:
     """(delay_steps, steering deadband rad, notes) read off ``episodes`` (a driver's recordings):
-    the delay by :func:`agents.imitation.demonstrations.reaction_delay`, the deadband by
-    :func:`agents.imitation.demonstrations.steer_deadband`."""
-    from agents.imitation.demonstrations import reaction_delay, steer_deadband
+    the delay by :func:`agents.imitation.estimation.estimate_delay` (its fallback, when the runs show no
+    clear response, named in the notes), the deadband by
+    :func:`~agents.imitation.estimation.estimate_deadband`."""
+    from agents.imitation.estimation import estimate_deadband, estimate_delay
 
-    delay = reaction_delay(list(episodes))
-    deadband = steer_deadband(list(episodes))
-    notes = [
-        f"control delay {delay} steps ({delay * DT_S:.2f} s; the first change of command after the start, "
-        f"median over {len(episodes)} runs)",
-        f"steering deadband {deadband:.4f} rad (read off the steering changes)",
-    ]
-    return delay, deadband, notes
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # the fallback is reported in the notes instead
+        estimate = estimate_delay(list(episodes))
+    deadband = estimate_deadband(list(episodes))
+    notes = [f"control {estimate.describe()} ({estimate.steps * DT_S:.2f} s)"]
+    if estimate.warning is not None:
+        notes.append(f"warning: {estimate.warning}")
+    notes.append(f"steering deadband {deadband:.4f} rad (read off the steering changes)")
+    return estimate.steps, deadband, notes
 
 
 def personal_representation(delay_steps: int) -> InputRepresentation:
