@@ -41,6 +41,7 @@ nav:
   - Benchmarks: benchmarks.md
   - Architecture: architecture.md
   - Security: security.md
+  - Robustness: robustness.md
   - API reference:
       - Environment: api/environment.md
       - Recordings and representation: api/data.md
