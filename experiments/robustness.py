@@ -1,11 +1,11 @@
 """Every bad input and fault we know of, fed to hcs-gym's API and commands, counted by outcome.
 
 Run: ``python experiments/robustness.py [--out runs/robustness] [--jobs 2] [--match TEXT]``
-(about 6-10 minutes on 2 cores). The cases are data (:mod:`experiments.robustness_cases`,
-:mod:`experiments.robustness_datasets`, ..., :mod:`experiments.robustness_cli`): a category, the function or
-command, the bad input and the documented outcome. The fixtures - a tiny dataset recorded by a
-scripted preset on 300 m roads, a one-unit HCS model, a tiny BC model, a similarity measure, a PPO
-policy trained for 64 samples - are built once under ``OUT/fixtures``, then copied and damaged.
+(about 10 minutes on 2 cores, longer when they are shared). The cases are data, in the
+``robustness_*.py`` files beside this one: a category, the function or command, the bad input and
+the documented outcome. The fixtures - a tiny dataset recorded by a scripted preset on 300 m roads,
+a one-unit HCS model, a tiny BC model, a similarity measure, a PPO policy trained for 64 samples -
+are built once under ``OUT/fixtures``, then copied and damaged.
 
 API cases run in this process (a SIGALRM timeout; the address space limited to its size at start +
 4 GiB so a runaway allocation raises MemoryError); CLI cases run ``python -m agents.cli`` as
@@ -16,7 +16,7 @@ classified as:
   ValueError (Gymnasium's own ``gymnasium.error.Error``, e.g. ``ResetNeeded``, counts as a refusal);
 * **silent acceptance** - a bad input accepted (exit 0 / no exception), or a file's pickle payload ran;
 * **unclear refusal** - refused, but the message lacks the offending option / argument / file
-  (``--n-s`` or ``n_s``) or a word of what is wrong;
+  (as typed, ``--n-s``; as a Python name, ``n_s``; or in words) or a word of what is wrong;
 * **clear refusal**;
 * **handled as documented** - an input documented as accepted (a clipped action, ``hcs-gym check``
   of a damaged dataset exiting 1 with a report, ``skip_damaged``), behaving as documented;

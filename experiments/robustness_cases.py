@@ -1,4 +1,4 @@
-"""The API cases of :mod:`experiments.robustness`: each bad input as data, called in-process.
+"""The API cases of ``robustness.py``: each bad input as data, called in-process.
 
 A :class:`Case` names its category, the function or command it feeds, the bad input, what the
 documentation says should happen (``REFUSE``: a ValueError / exit 2 naming the thing and what is
@@ -6,7 +6,7 @@ wrong; ``ACCEPT``: the input is valid or documented to be handled, checked by ``
 words a clear message holds (one of ``names`` - the option, argument or file - and one of
 ``problems`` - what is wrong), and the files it must leave alone (``guard``, except the names in
 ``may_change``; ``absent``: outputs a refused command must not leave behind). The command-line cases
-are in :mod:`experiments.robustness_cli`.
+are in ``robustness_cli.py``.
 """
 
 from __future__ import annotations

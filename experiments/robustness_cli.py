@@ -1,4 +1,4 @@
-"""The command-line cases of :mod:`experiments.robustness`: ``hcs-gym`` run as a subprocess.
+"""The command-line cases of ``robustness.py``: ``hcs-gym`` run as a subprocess.
 
 Each case is an argv (without ``hcs-gym``) built from a command's valid base line with one thing
 made bad: a numeric option (:data:`NUMERIC_OPTIONS`: negative, zero, huge, NaN, not a number -

@@ -1,4 +1,4 @@
-"""Command-line cases of :mod:`experiments.robustness` over files: outputs that already hold the
+"""Command-line cases of ``robustness.py`` over files: outputs that already hold the
 user's files (nothing may be lost; a refused recording leaves no empty dataset), damaged datasets
 given to the commands that read them, damaged model files given to the commands that load them."""
 

@@ -1,7 +1,7 @@
-"""Damaged recordings for :mod:`experiments.robustness`: every damage as data, the API cases over them.
+"""Damaged recordings for ``robustness.py``: every damage as data, the API cases over them.
 
 :func:`damaged_datasets` makes each damaged copy of the fixture dataset once; the API cases here and
-the command-line cases of :mod:`experiments.robustness_cli_files` read them. A :class:`Damage` is a
+the command-line cases of ``robustness_cli_files.py`` read them. A :class:`Damage` is a
 name, how it is made, the words a clear refusal holds, and whether it breaks the whole dataset or
 one episode.
 """

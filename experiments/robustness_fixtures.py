@@ -1,4 +1,4 @@
-"""The files :mod:`experiments.robustness` feeds its cases, built once, and the ways it damages them.
+"""The files ``robustness.py`` feeds its cases, built once, and the ways it damages them.
 
 :func:`build_fixtures` records a tiny dataset (preset ``stan`` on two 300 m roads, and one episode
 with ``action_repeat=2``: another sample rate), fits a tiny HCS model (one hidden unit), a tiny BC

@@ -1,4 +1,4 @@
-"""Damaged model files for :mod:`experiments.robustness`: every saved format, every damage.
+"""Damaged model files for ``robustness.py``: every saved format, every damage.
 
 :func:`damaged_models` makes each damaged copy once: the damages every :mod:`hcs_gym.files` format
 gets (truncated, random bytes, a JSON list for a header, a pickle array...), each format's own

@@ -1,4 +1,4 @@
-"""Similarity inputs for :mod:`experiments.robustness`: degenerate references, short or malformed
+"""Similarity inputs for ``robustness.py``: degenerate references, short or malformed
 trajectories, bad settings, symbols out of range, recordings of two sample rates."""
 
 from __future__ import annotations
