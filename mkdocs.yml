@@ -43,6 +43,7 @@ nav:
   - Architecture: architecture.md
   - Security: security.md
   - Limits: limits.md
+  - Robustness: robustness.md
   - API reference:
       - Environment: api/environment.md
       - Recordings and representation: api/data.md
