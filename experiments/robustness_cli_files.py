@@ -257,7 +257,7 @@ def damaged_input_cases(fx: Fixtures, damaged: dict[str, Path], models: list[Dam
     given += [
         ("--ppo", m)
         for m in models
-        if m.kind == "ppo" and m.damage.startswith(("pickle", "policy.json is", "model.zip trunc"))
+        if m.kind == "ppo" and m.damage.startswith(("SB3-zip", "policy.npz header", "policy.npz trunc"))
     ]
     for k, (option, m) in enumerate(given):
         spec = str(m.path) if option == "--ppo" else f"stan={m.path}"

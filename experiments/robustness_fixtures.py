@@ -95,7 +95,17 @@ def build_fixtures(root: Path) -> Fixtures:
         episodes
     ).save(root / "measure.npz")
     hyper = {"n_steps": 32, "batch_size": 32, "net_arch": (4,)}
-    train_rl("ppo", 64, 0, root / "ppo", n_envs=1, eval_roads=0, progress=False, hyperparameters=hyper)
+    train_rl(
+        "ppo",
+        64,
+        0,
+        root / "ppo",
+        n_envs=1,
+        eval_roads=0,
+        progress=False,
+        hyperparameters=hyper,
+        save_sb3_zip=True,
+    )
     a_file = root / "a-file.txt"
     a_file.write_text("a user's file, not a directory\n")
     return Fixtures(
@@ -299,6 +309,26 @@ def _rewrite_zip(path: Path, member: str, content: Callable[[bytes], bytes]) -> 
     with zipfile.ZipFile(path, "w") as archive:
         for name, data in members.items():
             archive.writestr(name, data)
+
+
+def sb3_zip_directory(policy_dir: Path) -> Path:
+    """Turn a copy of the fixture's policy directory into the SB3-zip layout of earlier hcs-gym versions
+    (``policy.json`` + ``model.zip``, from the ``sb3_model.zip`` that ``save_sb3_zip`` wrote)."""
+    (policy_dir / "sb3_model.zip").rename(policy_dir / "model.zip")
+    (policy_dir / "policy.npz").unlink()
+    record = {"format": "hcs-gym-rl-policy", "format_version": 1, "algo": "ppo", "action_repeat": 1}
+    (policy_dir / "policy.json").write_text(json.dumps({**record, "model_file": "model.zip"}))
+    return policy_dir
+
+
+def first_weight_edit(make: Callable[[np.ndarray], Any]) -> Callable[[dict[str, np.ndarray]], dict]:
+    """An edit of an RL policy file's arrays replacing its first network weight by ``make(old)``."""
+
+    def edit(arrays: dict[str, np.ndarray]) -> dict[str, Any]:
+        name = next(n for n in sorted(arrays) if n.startswith("network/") and arrays[n].ndim == 2)
+        return {**arrays, name: make(arrays[name])}
+
+    return edit
 
 
 def sb3_data_payload(policy_dir: Path, marker: Path, key: str = "policy_class") -> Path:

@@ -145,72 +145,57 @@ _SPECIFIC: dict[str, tuple[tuple[str, Callable[[Path], Any], tuple[str, ...], tu
 """Damages of one format's own fields: (name, edit of a copy, names, problem words)."""
 _RL_DAMAGES: tuple[tuple[str, Callable[[Path, Path], Any], tuple[str, ...], tuple[str, ...]], ...] = (
     (
-        "pickle payload in model.zip data",
-        lambda p, m: fx_.sb3_data_payload(p, m),
-        ("model.zip", "pickle"),
+        "SB3-zip directory with a pickle payload in model.zip data",
+        lambda p, m: fx_.sb3_data_payload(fx_.sb3_zip_directory(p), m),
+        ("model.zip", "pickle", "ppo"),
         (*FILE_WORDS, "pickle", "refus"),
     ),
     (
-        "pickle payload in model.zip policy.pth",
-        lambda p, m: fx_.sb3_weights_payload(p, m),
-        ("model.zip", "policy.pth", "pickle"),
+        "SB3-zip directory with a pickle payload in model.zip policy.pth",
+        lambda p, m: fx_.sb3_weights_payload(fx_.sb3_zip_directory(p), m),
+        ("model.zip", "policy.pth", "pickle", "ppo"),
         (*FILE_WORDS, "pickle", "refus"),
     ),
     (
-        "policy.json is a JSON list",
-        lambda p, m: (p / "policy.json").write_text("[1, 2]"),
-        ("policy.json",),
+        "policy.npz header is a JSON list",
+        lambda p, m: fx_.rewrite_model(p / "policy.npz", header=lambda _: [1, 2]),
+        ("policy.npz",),
         ("list", "not an", "object"),
     ),
-    ("policy.json truncated", lambda p, m: fx_.truncate(p / "policy.json"), ("policy.json",), FILE_WORDS),
-    ("policy.json missing", lambda p, m: (p / "policy.json").unlink(), ("policy.json",), FILE_WORDS),
+    ("policy.npz truncated", lambda p, m: fx_.truncate(p / "policy.npz"), ("policy.npz",), FILE_WORDS),
+    ("policy.npz random bytes", lambda p, m: fx_.garbage(p / "policy.npz"), ("policy.npz",), FILE_WORDS),
+    ("policy.npz missing", lambda p, m: (p / "policy.npz").unlink(), ("policy.npz", "ppo"), FILE_WORDS),
     (
-        "policy.json action_repeat=10**9",
-        lambda p, m: fx_.edit_json(p / "policy.json", fx_.set_key("action_repeat", 10**9)),
+        "policy.npz action_repeat=10**9",
+        lambda p, m: fx_.rewrite_model(p / "policy.npz", header=fx_.set_key("action_repeat", 10**9)),
         ("action_repeat",),
         NUMBER_WORDS,
     ),
     (
-        "policy.json action_repeat='x'",
-        lambda p, m: fx_.edit_json(p / "policy.json", fx_.set_key("action_repeat", "x")),
+        "policy.npz action_repeat='x'",
+        lambda p, m: fx_.rewrite_model(p / "policy.npz", header=fx_.set_key("action_repeat", "x")),
         ("action_repeat",),
         NUMBER_WORDS,
     ),
     (
-        "policy.json algo 'bogus'",
-        lambda p, m: fx_.edit_json(p / "policy.json", fx_.set_key("algo", "bogus")),
+        "policy.npz algo 'bogus'",
+        lambda p, m: fx_.rewrite_model(p / "policy.npz", header=fx_.set_key("algo", "bogus")),
         ("bogus", "algo"),
         ("unknown", "not", "must", "of"),
     ),
     (
-        "policy.json model_file ../../etc/hostname",
-        lambda p, m: fx_.edit_json(p / "policy.json", fx_.set_key("model_file", "../../etc/hostname")),
-        ("model_file", "hostname"),
-        ("inside", "relative", "outside", "not"),
-    ),
-    ("model.zip truncated", lambda p, m: fx_.truncate(p / "model.zip"), ("model.zip",), FILE_WORDS),
-    ("model.zip random bytes", lambda p, m: fx_.garbage(p / "model.zip"), ("model.zip",), FILE_WORDS),
-    (
-        "normalization.npz truncated",
-        lambda p, m: fx_.truncate(p / "normalization.npz"),
-        ("normalization",),
-        FILE_WORDS,
-    ),
-    (
-        "normalization obs_mean of the wrong shape",
-        lambda p, m: fx_.rewrite_model(
-            p / "normalization.npz", arrays=fx_.array_edit("obs_mean", lambda a: np.zeros(3))
-        ),
-        ("obs_mean", "normalization", "normalisation"),
-        ("shape",),
-    ),
-    (
-        "normalization obs_var NaN",
-        lambda p, m: fx_.rewrite_model(
-            p / "normalization.npz", arrays=fx_.array_edit("obs_var", fx_.with_nan)
-        ),
-        ("obs_var", "normalization", "normalisation"),
+        "policy.npz NaN weight",
+        lambda p, m: fx_.rewrite_model(p / "policy.npz", arrays=fx_.first_weight_edit(fx_.with_nan)),
+        ("policy.npz",),
         ("nan", "finite"),
+    ),
+    (
+        "policy.npz weight of the wrong shape",
+        lambda p, m: fx_.rewrite_model(
+            p / "policy.npz", arrays=fx_.first_weight_edit(lambda a: np.zeros((a.shape[0] + 3, *a.shape[1:])))
+        ),
+        ("policy.npz",),
+        ("shape",),
     ),
 )
 """Damages of an RL policy directory: (name, edit of a copy given the payload marker, names, words)."""
