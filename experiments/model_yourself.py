@@ -27,8 +27,6 @@ Figures per driver (means over the training seeds):
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import time
 from pathlib import Path
 from typing import Any
@@ -43,7 +41,7 @@ from agents.model_me.training import estimated_settings, personal_agent
 from agents.scripted import PRESETS, preset
 from agents.test_drivers import make_test_driver
 from hcs_gym.recording import DriverInfo, load, record
-from hcs_gym.recording.shipped import shipped_dataset
+from hcs_gym.recording.shipped import SHIPPED_ROAD_LENGTH_M, SPLIT_RECIPES, shipped_dataset
 from hcs_gym.reporting import (
     add_out_argument,
     add_roads_arguments,
@@ -60,18 +58,6 @@ SPEED_TOLERANCE = 0.1
 SIGMA_MARGIN = 0.05
 DRIVER_NOISE_SEED = 3
 """Motor-noise seed of the driver on the unseen roads (as ``experiments/hcs_fidelity.py``)."""
-MAKE_RECORDINGS = Path(__file__).resolve().parents[1] / "recordings" / "make_recordings.py"
-
-
-def shipped_splits() -> tuple[dict[str, Any], float]:
-    """(SPLITS, ROAD_LENGTH_M) of ``recordings/make_recordings.py``: how the presets' datasets are made."""
-    spec = importlib.util.spec_from_file_location("make_recordings", MAKE_RECORDINGS)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.SPLITS, module.ROAD_LENGTH_M
-
-
 def driver_policy(name: str, seed: int) -> Any:
     """The scripted driver ``name`` with motor-noise seed ``seed``: a preset, or a test driver."""
     if name in PRESETS:
@@ -83,9 +69,8 @@ def datasets(name: str, out: Path) -> dict[str, Path]:
     """split -> the driver's dataset: the shipped ones of a preset, else recorded under ``out`` (reused)."""
     if name in PRESETS:
         return {split: shipped_dataset(name, split) for split in ("train", "perturbed", "test")}
-    splits, length_m = shipped_splits()
     paths = {}
-    for split_name, split in splits.items():
+    for split_name, split in SPLIT_RECIPES.items():
         path = out / f"{name}-{split_name}-v0"
         if not path.exists() or len(load(path)) != split.episodes:
             driver = driver_policy(name, split.noise_seed)
@@ -95,7 +80,7 @@ def datasets(name: str, out: Path) -> dict[str, Path]:
                 path,
                 n_episodes=split.episodes,
                 road_seed=split.road_seed,
-                road_length_m=length_m,
+                road_length_m=SHIPPED_ROAD_LENGTH_M,
                 mode="overwrite" if path.exists() else "create",
                 perturbation=split.perturbation,
                 env_kwargs=split.env_kwargs,

@@ -11,7 +11,7 @@ For every preset of :mod:`agents.scripted`:
   the HCS models are rolled out on and compared with their drivers;
 * ``recordings/<preset>-perturbed-v0``: 1 perturbed episode on the 2 km road of seed 103, started
   from rest, motor-noise seed 1 - the drift remedy of :mod:`agents.imitation.hcs` (DART): seeded held pulses
-  (:data:`agents.compare.recipes.DEMONSTRATION_PERTURBATION`: 0.01 rad / 800 N held 1 s on half the
+  (:data:`hcs_gym.recording.perturbation.DEMONSTRATION_PERTURBATION`: 0.01 rad / 800 N held 1 s on half the
   windows, the agent's best setting) are added to the applied command and the driver's intended
   command is stored beside it (``episode.intended_commands``), so training pairs teach recoveries;
   starting at 0 m/s puts slow driving (pulling away, creeping through a bend) into the training data.
@@ -24,7 +24,8 @@ perturbed episode per preset. HCS models train on ``train`` + ``perturbed`` toge
 (:func:`agents.compare.recipes.shipped_demonstrations`).
 
 Deterministic: the arrays depend only on this script, and ``SOURCE_DATE_EPOCH`` fixes the metadata's
-timestamps, so a rerun rewrites identical files. Fails if the total exceeds the 25 MB budget.
+timestamps, so a rerun rewrites identical files. The recipe of each split is
+:data:`hcs_gym.recording.shipped.SPLIT_RECIPES`. Fails if the total exceeds the 25 MB budget.
 
     .venv/bin/python recordings/make_recordings.py [--out recordings]
 """
@@ -33,34 +34,12 @@ from __future__ import annotations
 
 import argparse
 import os
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
-from agents.compare.recipes import DEMONSTRATION_PERTURBATION as PERTURBATION
 from agents.scripted import PRESETS, preset
-from hcs_gym.recording import DriverInfo, Perturbation, load, record
+from hcs_gym.recording import DriverInfo, load, record
+from hcs_gym.recording.shipped import SHIPPED_ROAD_LENGTH_M, SPLIT_RECIPES
 
-
-@dataclass(frozen=True)
-class Split:
-    """One dataset per preset: its episodes, first road seed, motor-noise seed, perturbation, env."""
-
-    episodes: int
-    road_seed: int
-    noise_seed: int
-    perturbation: Perturbation | None = None
-    env_kwargs: dict[str, Any] = field(default_factory=dict)
-
-
-SPLITS = {
-    "train": Split(episodes=3, road_seed=100, noise_seed=1),
-    "test": Split(episodes=3, road_seed=200, noise_seed=2),
-    "perturbed": Split(
-        episodes=1, road_seed=103, noise_seed=1, perturbation=PERTURBATION, env_kwargs={"speed_mps": 0.0}
-    ),
-}
-ROAD_LENGTH_M = 2000.0
 BUDGET_BYTES = 25_000_000
 SOURCE_DATE_EPOCH = "1735689600"  # 2025-01-01T00:00:00Z, the timestamp stored in every episode
 
@@ -77,7 +56,7 @@ def main() -> int:
     os.environ["SOURCE_DATE_EPOCH"] = SOURCE_DATE_EPOCH
     total = 0
     for name in PRESETS:
-        for split_name, split in SPLITS.items():
+        for split_name, split in SPLIT_RECIPES.items():
             driver = preset(name, seed=split.noise_seed)
             path = args.out / f"{name}-{split_name}-v0"
             record(
@@ -86,7 +65,7 @@ def main() -> int:
                 path,
                 n_episodes=split.episodes,
                 road_seed=split.road_seed,
-                road_length_m=ROAD_LENGTH_M,
+                road_length_m=SHIPPED_ROAD_LENGTH_M,
                 mode="overwrite",
                 perturbation=split.perturbation,
                 env_kwargs=split.env_kwargs,

@@ -15,9 +15,12 @@ import time, so a non-editable install without the recordings imports fine.
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import hcs_gym
+from hcs_gym.recording.perturbation import DEMONSTRATION_PERTURBATION, Perturbation
 from hcs_gym.recording.storage import DATA_DIR, METADATA_FILE
 
 ENV_VAR = "HCS_GYM_RECORDINGS"
@@ -28,6 +31,34 @@ WORKING_DIR_RECORDINGS = Path("recordings")
 """``recordings/`` relative to the working directory (resolved when looked up)."""
 SPLITS = ("train", "test", "perturbed")
 """The shipped datasets of each scripted preset: ``<preset>-<split>-v0``."""
+
+
+@dataclass(frozen=True)
+class SplitRecipe:
+    """How one shipped dataset of a driver is recorded: its episodes, first road seed, motor-noise seed,
+    perturbation and env options (``recordings/make_recordings.py`` says why this layout)."""
+
+    episodes: int
+    road_seed: int
+    noise_seed: int
+    perturbation: Perturbation | None = None
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+SPLIT_RECIPES = {
+    "train": SplitRecipe(episodes=3, road_seed=100, noise_seed=1),
+    "test": SplitRecipe(episodes=3, road_seed=200, noise_seed=2),
+    "perturbed": SplitRecipe(
+        episodes=1,
+        road_seed=103,
+        noise_seed=1,
+        perturbation=DEMONSTRATION_PERTURBATION,
+        env_kwargs={"speed_mps": 0.0},
+    ),
+}
+"""The recipe of each of :data:`SPLITS`, for the presets and for any driver recorded the same way."""
+SHIPPED_ROAD_LENGTH_M = 2000.0
+"""Length of every road of the shipped datasets, m."""
 
 
 def candidate_dirs() -> list[Path]:
