@@ -24,10 +24,10 @@ one of 200 generated 2 km roads (``experiments/driver_presets.py`` measures 40).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any, Literal, NamedTuple
+from typing import Any, Literal, NamedTuple, TypeVar
 
 import numpy as np
 
@@ -175,7 +175,47 @@ class LaneKeepingDriver:
 PedalStyle = Literal["proportional", "on_off"]
 
 
-def _standard_normals(keys: np.ndarray, steps: np.ndarray) -> np.ndarray:
+State = TypeVar("State", bound=tuple)
+
+
+def batched_state(
+    observation: np.ndarray,
+    state: tuple | None,
+    episode_start: np.ndarray | None,
+    initial_state: Callable[[np.ndarray], State],
+    state_type: Callable[..., State],
+) -> tuple[bool, np.ndarray, State]:
+    """The SB3 ``predict`` preamble of a per-car driver: (whether one observation was given, the (n, 35)
+    float32 batch, the per-car state) - fresh for every car when ``state`` is None, else ``state`` (a
+    plain tuple from SB3 is accepted) with the cars marked in ``episode_start`` restarted."""
+    obs = np.asarray(observation, dtype=np.float32)
+    single = obs.ndim == 1
+    batch = obs[None, :] if single else obs
+    if batch.ndim != 2 or batch.shape[1] != OBS_SIZE:
+        raise ValueError(f"observation must have shape ({OBS_SIZE},) or (n, {OBS_SIZE}), got {obs.shape}")
+    n = len(batch)
+    if state is None:
+        return single, batch, initial_state(batch)
+    state = state_type(*state)
+    if len(state[0]) != n:
+        raise ValueError(f"state is for {len(state[0])} cars, the observation for {n}")
+    starting = (
+        np.zeros(n, bool)
+        if episode_start is None
+        else np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (n,))
+    )
+    if starting.any():
+        fresh = initial_state(batch)
+        state = state_type(
+            *(
+                np.where(starting.reshape((n,) + (1,) * (old.ndim - 1)), new, old)
+                for old, new in zip(state, fresh, strict=True)
+            )
+        )
+    return single, batch, state
+
+
+def standard_normals(keys: np.ndarray, steps: np.ndarray) -> np.ndarray:
     """(n, 2) independent N(0, 1) draws, a pure function of (key, step): Box-Muller on hashed counters."""
     counters = steps.astype(np.uint64) * np.uint64(4)
     u = [unit_floats(splitmix64(keys + (counters + np.uint64(j + 1)) * GOLDEN_GAMMA)) for j in range(4)]
@@ -183,7 +223,7 @@ def _standard_normals(keys: np.ndarray, steps: np.ndarray) -> np.ndarray:
     return radius * np.cos(2.0 * np.pi * np.stack([u[1], u[3]], axis=1))
 
 
-def _episode_keys(seed: int, first_observations: np.ndarray) -> np.ndarray:
+def episode_keys(seed: int, first_observations: np.ndarray) -> np.ndarray:
     """(n,) noise keys: a hash of the driver's seed and the bits of each episode's first observation."""
     bits = np.ascontiguousarray(first_observations, dtype=np.float32).view(np.uint32).astype(np.uint64)
     keys = splitmix64(np.full(len(bits), np.uint64(seed & 0xFFFFFFFFFFFFFFFF), dtype=np.uint64))
@@ -354,7 +394,7 @@ class HumanLikeDriver:
             steps=np.zeros(n, dtype=np.int64),
             command=obs[:, COMMAND_SLICE].astype(np.float64),
             pedal=np.zeros(n, dtype=np.int8),
-            noise_key=_episode_keys(self.seed, obs),
+            noise_key=episode_keys(self.seed, obs),
         )
 
     def predict(
@@ -368,31 +408,9 @@ class HumanLikeDriver:
 
         Cars with ``episode_start`` True (and all cars when ``state`` is None) start afresh.
         """
-        obs = np.asarray(observation, dtype=np.float32)
-        single = obs.ndim == 1
-        batch = obs[None, :] if single else obs
-        if batch.ndim != 2 or batch.shape[1] != OBS_SIZE:
-            raise ValueError(f"observation must have shape ({OBS_SIZE},) or (n, {OBS_SIZE}), got {obs.shape}")
-        n = len(batch)
-        if state is None:
-            state = self.initial_state(batch)
-        else:
-            state = DriverState(*state)  # SB3 may hand back a plain tuple
-            if len(state.steps) != n:
-                raise ValueError(f"state is for {len(state.steps)} cars, the observation for {n}")
-            starting = (
-                np.zeros(n, bool)
-                if episode_start is None
-                else np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (n,))
-            )
-            if starting.any():
-                fresh = self.initial_state(batch)
-                state = DriverState(
-                    *(
-                        np.where(starting.reshape((n,) + (1,) * (old.ndim - 1)), new, old)
-                        for old, new in zip(state, fresh, strict=True)
-                    )
-                )
+        single, batch, state = batched_state(
+            observation, state, episode_start, self.initial_state, DriverState
+        )
         history = np.concatenate([batch[:, None, :], state.history[:, :-1]], axis=1)
         command, pedal = state.command.copy(), state.pedal.copy()
         p = self.params
@@ -417,7 +435,7 @@ class HumanLikeDriver:
         p = self.params
         seen = history[:, p.delay_steps].astype(np.float64)
         speed = seen[:, OBS_V_ETA]
-        noise = _standard_normals(keys, steps)
+        noise = standard_normals(keys, steps)
         curvature = self.base.pursuit_curvature(seen)
         yaw_rate = history[:, self._yaw_rows, OBS_YAW_RATE].astype(np.float64) @ self._yaw_weights
         steer = (

@@ -28,14 +28,20 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from agents.scripted import _episode_keys, _standard_normals, curvature_ahead, point_ahead, preview_points
+from agents.scripted import (
+    batched_state,
+    curvature_ahead,
+    episode_keys,
+    point_ahead,
+    preview_points,
+    standard_normals,
+)
 from hcs_gym.dynamics import DEFAULT_VEHICLE
 from hcs_gym.layout import (
     COMMAND_SLICE,
     DT_S,
     FORCE_MAX_N,
     FORCE_MIN_N,
-    OBS_SIZE,
     OBS_V_ETA,
     STEER_LIMIT_RAD,
 )
@@ -110,7 +116,7 @@ class _DelayedDriver:
             steps=np.zeros(n, dtype=np.int64),
             command=obs[:, COMMAND_SLICE].astype(np.float64),
             memory=np.zeros((n, 4)),
-            noise_key=_episode_keys(self.seed, obs),
+            noise_key=episode_keys(self.seed, obs),
         )
 
     def predict(
@@ -121,38 +127,16 @@ class _DelayedDriver:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, DelayedDriverState]:
         """SB3-style: (35,) -> (2,) or (n, 35) -> (n, 2) float32 commands, and the new state."""
-        obs = np.asarray(observation, dtype=np.float32)
-        single = obs.ndim == 1
-        batch = obs[None, :] if single else obs
-        if batch.ndim != 2 or batch.shape[1] != OBS_SIZE:
-            raise ValueError(f"observation must have shape ({OBS_SIZE},) or (n, {OBS_SIZE}), got {obs.shape}")
-        n = len(batch)
-        if state is None:
-            state = self.initial_state(batch)
-        else:
-            state = DelayedDriverState(*state)
-            if len(state.steps) != n:
-                raise ValueError(f"state is for {len(state.steps)} cars, the observation for {n}")
-            starting = (
-                np.zeros(n, bool)
-                if episode_start is None
-                else np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (n,))
-            )
-            if starting.any():
-                fresh = self.initial_state(batch)
-                state = DelayedDriverState(
-                    *(
-                        np.where(starting.reshape((n,) + (1,) * (old.ndim - 1)), new, old)
-                        for old, new in zip(state, fresh, strict=True)
-                    )
-                )
+        single, batch, state = batched_state(
+            observation, state, episode_start, self.initial_state, DelayedDriverState
+        )
         history = np.concatenate([batch[:, None, :], state.history[:, :-1]], axis=1)
         command, memory = state.command.copy(), state.memory.copy()
         live = np.flatnonzero(state.steps >= self.delay_steps)
         if live.size:
             seen = history[live, self.delay_steps].astype(np.float64)
             before = history[live, self.delay_steps + 1].astype(np.float64)
-            noise = _standard_normals(state.noise_key[live], state.steps[live])
+            noise = standard_normals(state.noise_key[live], state.steps[live])
             command[live], memory[live] = self._decide(seen, before, command[live], memory[live], noise)
             command[:, 0] = np.clip(command[:, 0], -STEER_LIMIT_RAD, STEER_LIMIT_RAD)
             command[:, 1] = np.clip(command[:, 1], FORCE_MIN_N, FORCE_MAX_N)
