@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
-from hcs_gym.checks import check_non_negative_int, check_real_array
+from hcs_gym.checks import check_real_array, check_seed
 from hcs_gym.dynamics import N_STATE, VEHICLE_STATE_NAMES, VehicleParams
 from hcs_gym.layout import (
     COMMAND_SLICE,
@@ -216,7 +216,8 @@ class HCSDrivingEnv(gym.Env[np.ndarray, np.ndarray]):
     the argument), integers must be integers; ``random_road`` and ``vehicle`` dicts with unknown keys
     raise ValueError listing the known ones.
 
-    ``reset(seed=None, options=None)``: ``seed`` None or an integer >= 0; ``options`` None or a dict
+    ``reset(seed=None, options=None)``: ``seed`` None or an integer in [0, 2**63) (the road hash
+    takes 64 bits; Gymnasium itself takes any integer >= 0); ``options`` None or a dict
     (anything else raises ValueError) with the keys ``{"road": <any value ``road`` takes>,
     "speed_mps": float}`` for this episode only; other keys, a road shorter than the 100 m preview
     horizon or a speed outside [0, top speed] raise ValueError.
@@ -278,7 +279,7 @@ class HCSDrivingEnv(gym.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict]:
         if seed is not None:
-            seed = check_non_negative_int(seed, "seed")
+            seed = check_seed(seed)
         options = check_reset_options(options)
         super().reset(seed=seed)
         fresh_key = seed is not None or self._sim.car_i[0, K_KEY] < 0

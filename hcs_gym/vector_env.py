@@ -24,7 +24,8 @@ Autoresets always use the env's default road and speed. ``render_mode`` must be 
 
 Bad input raises as in the single env: ``step`` before every car was reset raises
 ``gymnasium.error.ResetNeeded``; actions not of real numbers or not of shape (N, 2), options that are
-not a dict or have unknown keys, and seeds that are not integers >= 0 raise ValueError.
+not a dict or have unknown keys, and seeds that are not integers in [0, 2**63) (``seed + i`` included)
+raise ValueError.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from hcs_gym.checks import check_non_negative_int, check_positive_int, check_real_array, is_integer
+from hcs_gym.checks import check_positive_int, check_real_array, check_seed, is_integer
 from hcs_gym.dynamics import N_STATE
 from hcs_gym.env import ACTION_LAYOUT, action_space, observation_space
 from hcs_gym.layout import (
@@ -179,13 +180,15 @@ class HCSDrivingVectorEnv(VectorEnv):
         if seed is None:
             return [None] * self.num_envs
         if is_integer(seed):
-            first = check_non_negative_int(seed, "seed")
-            return [first + i for i in range(self.num_envs)]
+            first = check_seed(seed)
+            return [check_seed(first + i, f"seed + {i} (car {i}'s seed)") for i in range(self.num_envs)]
         if not isinstance(seed, Sequence | np.ndarray) or isinstance(seed, str | bytes):
-            raise ValueError(f"seed must be None, an integer >= 0 or a list of {self.num_envs}, got {seed!r}")
+            raise ValueError(
+                f"seed must be None, an integer in [0, 2**63) or a list of {self.num_envs}, got {seed!r}"
+            )
         if len(seed) != self.num_envs:
             raise ValueError(f"seed must be an int or a list of {self.num_envs} seeds, got {len(seed)} seeds")
-        return [None if s is None else check_non_negative_int(s, f"seed[{i}]") for i, s in enumerate(seed)]
+        return [None if s is None else check_seed(s, f"seed[{i}]") for i, s in enumerate(seed)]
 
     def _infos(self, out: StepOutput, mask: np.ndarray, ended: np.ndarray | None = None) -> dict[str, Any]:
         """Gymnasium-style batched info: each key an array over cars plus its ``_key`` mask."""

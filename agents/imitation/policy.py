@@ -88,7 +88,10 @@ class DecisionSchedule:
         True. ValueError for an observation of another shape, NaN/inf values, or a state of another
         number of cars.
         """
-        obs = np.asarray(observation, dtype=np.float32)
+        try:
+            obs = np.asarray(observation, dtype=np.float32)
+        except (TypeError, ValueError):  # strings, ragged nesting, objects
+            raise ValueError(f"observation must be numbers, got {observation!r:.80}") from None
         single = obs.ndim == 1
         batch = obs[None, :] if single else obs
         if batch.ndim != 2 or batch.shape[1] != OBS_SIZE:

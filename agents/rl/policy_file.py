@@ -45,6 +45,7 @@ from hcs_gym.checks import check_positive_int
 from hcs_gym.env import action_space as physical_action_space
 from hcs_gym.files import read_model_file, under_prefix, with_prefix, write_model_file
 from hcs_gym.layout import OBS_SIZE
+from hcs_gym.limits import check_steps
 
 POLICY_FILE = "policy.npz"
 POLICY_FORMAT = "hcs-gym/rl-policy"
@@ -131,7 +132,9 @@ def read_policy_file(path: str | os.PathLike[str]) -> PolicyParts:
     )
     try:
         algo = check_algorithm(header.get("algo"))
-        action_repeat = check_positive_int(header.get("action_repeat"), "action_repeat")
+        action_repeat = check_steps(
+            check_positive_int(header.get("action_repeat"), "action_repeat"), "action_repeat"
+        )
     except ValueError as error:
         raise ValueError(f"{source}: {error}") from error
     observation_space, action_space = (_read_space(header, arrays, name, source) for name in _SPACES)

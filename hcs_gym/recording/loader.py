@@ -24,6 +24,7 @@ from hcs_gym.recording.manifest import (
     DatasetError,
     EpisodeArrays,
     Manifest,
+    check_episode_index,
     read_episode,
     read_manifest,
 )
@@ -203,12 +204,18 @@ def load(
     """The episodes (all, or the given indices) of the dataset at ``path``.
 
     ``path`` is a dataset directory as written by the recorder (or its ``data`` subdirectory).
-    Every file is checked; ``DatasetError`` (a ``ValueError``) names the file and what is wrong.
+    Every file is checked; ``DatasetError`` (a ``ValueError``) names the file and what is wrong, or
+    the dataset, the index and the valid range 0..n-1 for an index it does not hold (before any episode
+    is read).
     ``skip_damaged``: leave out damaged episodes with a warning naming each (file and why) instead;
     a dataset none of whose requested episodes is intact still raises.
     """
     manifest = read_manifest(path)
-    indices = range(manifest.n_episodes) if episodes is None else [int(index) for index in episodes]
+    indices = (
+        range(manifest.n_episodes)
+        if episodes is None
+        else [check_episode_index(manifest, index) for index in episodes]
+    )
     if not skip_damaged:
         return [_episode(manifest, index) for index in indices]
     loaded, problems = [], []

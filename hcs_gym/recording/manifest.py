@@ -22,6 +22,8 @@ from typing import Any
 import h5py
 import numpy as np
 
+from hcs_gym.checks import is_integer
+
 FORMAT_VERSION = 1
 """Version of the layout in :mod:`hcs_gym.recording.storage` (the manifest ``metadata.json["hcs_gym"]``)."""
 MANIFEST_KEY = "hcs_gym"
@@ -229,6 +231,18 @@ def _check_shapes(file: h5py.File, n_steps: int, source: str) -> None:
         check(infos.get(key), f"infos[{key!r}]", n_steps + 1)
 
 
+def check_episode_index(manifest: Manifest, index: Any) -> int:
+    """``index`` as an int naming one of the dataset's episodes (0..n-1), else ``DatasetError`` naming
+    the dataset, the index and the valid range."""
+    if not is_integer(index) or not 0 <= index < manifest.n_episodes:
+        valid = f"0..{manifest.n_episodes - 1}" if manifest.n_episodes else "none: it has no episodes"
+        raise DatasetError(
+            f"{manifest.data_dir}: episode index {index!r} is not one of the dataset's episodes "
+            f"(valid: {valid})"
+        )
+    return int(index)
+
+
 def read_episode(
     manifest: Manifest, index: int, check_attrs: Callable[[dict[str, Any]], None] | None = None
 ) -> tuple[EpisodeArrays, dict[str, Any]]:
@@ -237,8 +251,7 @@ def read_episode(
     ``check_attrs(attrs)`` is called once the attributes are read, before any array is (it raises
     to refuse the episode).
     """
-    if not 0 <= index < manifest.n_episodes:
-        raise IndexError(f"{manifest.data_dir}: episode {index} out of range 0..{manifest.n_episodes - 1}")
+    index = check_episode_index(manifest, index)
     episode_file = manifest.episode_files[index]
     try:
         content = episode_file.read_bytes()

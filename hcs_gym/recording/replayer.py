@@ -91,5 +91,10 @@ def replay_episode(
 def replay(
     path: str | os.PathLike[str], episodes: Iterable[int] | None = None, render: bool = False
 ) -> list[ReplayReport]:
-    """Replay the episodes (all, or the given indices) of the dataset at ``path``."""
-    return [replay_episode(episode, render) for episode in load(path, episodes)]
+    """Replay the episodes (all, or the given indices) of the dataset at ``path``.
+
+    ValueError ``"PATH has no episodes"`` for a dataset holding none (nothing to compare)."""
+    loaded = load(path, episodes)
+    if not loaded:
+        raise ValueError(f"{path} has no episodes" if episodes is None else "episodes: no index given")
+    return [replay_episode(episode, render) for episode in loaded]

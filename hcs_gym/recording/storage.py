@@ -183,7 +183,8 @@ class DatasetWriter:
 
     ``mode``: ``"create"`` refuses an existing non-empty ``path``; ``"append"`` adds to an existing
     dataset of the same spaces and env (or creates it); ``"overwrite"`` replaces an existing
-    dataset (never a directory that is not a dataset).
+    dataset (never a directory that is not a dataset): only its own ``data/`` directory is replaced,
+    any other file beside it (a user's notes) is kept.
     """
 
     def __init__(
@@ -314,19 +315,21 @@ class DatasetWriter:
             if self._description is not None:
                 metadata["description"] = self._description
             _write_json(data_dir / METADATA_FILE, metadata)
-            if self.path.exists():
-                self.path.rmdir()  # empty (checked by the caller)
-            os.rename(staging, self.path)
+            if self.path.exists():  # empty, or the files an overwrite kept (checked by the caller)
+                os.rename(data_dir, self.path / DATA_DIR)
+            else:
+                os.rename(staging, self.path)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
 
     def _remove_dataset(self) -> None:
-        """Delete the dataset at ``self.path`` (overwrite), after taking its writer lock."""
+        """Delete the dataset's ``data/`` directory (overwrite), after taking its writer lock; any
+        other file in ``self.path`` is the user's and stays."""
         lock = self._acquire_lock(self.path / DATA_DIR)
         trash = self.path.with_name(f".{self.path.name}.removing{_TEMP_MARK}{os.getpid()}")
         shutil.rmtree(trash, ignore_errors=True)
-        os.rename(self.path, trash)
-        _release_lock(trash / DATA_DIR, lock)
+        os.rename(self.path / DATA_DIR, trash)
+        _release_lock(trash, lock)
         shutil.rmtree(trash)
 
     @staticmethod

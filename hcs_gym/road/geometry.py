@@ -13,6 +13,7 @@ Bounds (:mod:`hcs_gym.limits`), checked before the table is allocated: at most 1
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
@@ -141,11 +142,7 @@ class Road:
         missing = [k for k in ("width_m", "start_pose", "segments") if k not in spec]
         if missing:
             raise ValueError(f"road spec lacks {missing}")
-        segments = np.asarray(spec["segments"], dtype=np.float64)
-        if segments.ndim != 2 or segments.shape[1] != 2:
-            raise ValueError(
-                f"road spec segments must be [[length_m, curvature_per_m], ...], got shape {segments.shape}"
-            )
+        segments = _spec_segments(spec["segments"])
         return cls(segments[:, 0], segments[:, 1], spec["width_m"], spec["start_pose"], spec.get("source"))
 
     def __eq__(self, other: object) -> bool:
@@ -234,3 +231,36 @@ class Road:
                 math.cos(p[i, 2]), math.sin(p[i, 2]), out, i, 0,
             )  # fmt: skip
         return np.stack([out[:, :N_PREVIEW], out[:, N_PREVIEW:]], axis=-1)
+
+
+_SEGMENT_FIELDS = ("length_m", "curvature_per_m")
+
+
+def _spec_segments(value: Any) -> np.ndarray:
+    """A road spec's ``segments`` ``[[length_m, curvature_per_m], ...]`` as an (n, 2) float64 array;
+    ValueError naming the segment and the field that is not a number."""
+    shape_error = ValueError(
+        f"road spec segments must be [[length_m, curvature_per_m], ...], got {value!r:.80}"
+    )
+    if isinstance(value, np.ndarray):
+        if value.ndim != 2 or value.shape[1] != 2:
+            raise ValueError(
+                f"road spec segments must be [[length_m, curvature_per_m], ...], got shape {value.shape}"
+            )
+        value = value.tolist()
+    if isinstance(value, str | bytes) or not isinstance(value, Sequence):
+        raise shape_error
+    check_count(len(value), "a road's number of segments", MAX_ROAD_SEGMENTS)
+    for index, segment in enumerate(value):
+        if (
+            isinstance(segment, str | bytes)
+            or not isinstance(segment, Sequence | np.ndarray)
+            or len(segment) != 2
+        ):
+            raise ValueError(
+                f"road spec segment {index} must be [length_m, curvature_per_m], got {segment!r:.80}"
+            )
+        for field, number in zip(_SEGMENT_FIELDS, segment, strict=True):
+            if isinstance(number, bool) or not isinstance(number, numbers.Real):
+                raise ValueError(f"road spec segment {index} {field!r}: {number!r:.80} is not a number")
+    return np.array(value, dtype=np.float64).reshape(-1, 2)

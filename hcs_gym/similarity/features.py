@@ -156,7 +156,7 @@ def check_transforms(transforms: Sequence[str], n_dims: int) -> tuple[str, ...]:
         raise ValueError(f"transforms names {len(transforms)} dimensions, the trajectory has {n_dims}")
     bad = [t for t in transforms if t not in TRANSFORMS]
     if bad:
-        raise ValueError(f"unknown transform(s) {bad}; each dimension uses one of {TRANSFORMS}")
+        raise ValueError(f"transforms: unknown transform(s) {bad}; each dimension uses one of {TRANSFORMS}")
     return transforms
 
 

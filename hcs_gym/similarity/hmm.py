@@ -21,13 +21,19 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import Any
 
 import numba as nb
 import numpy as np
 
+from hcs_gym.checks import check_positive_int, check_seed, is_integer
+
 DEFAULT_TOL = 1e-4
 DEFAULT_MAX_ITER = 200
 DEFAULT_RESTARTS = 3
+MAX_STATES = 1000
+"""Bound of the hidden states n: lambda's A matrix is n x n (8 MB of float64 at n = 1000, eq. 13's
+forward pass costs n^2 per symbol); the article uses n = 8."""
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -423,6 +429,19 @@ def baum_welch(
     return model, float(log_likelihood), int(n_iter), bool(converged)
 
 
+def check_hmm_counts(n_states: Any, max_iter: Any, n_restarts: Any) -> tuple[int, int]:
+    """(n_states, n_restarts) as ints once ``n_states`` is in [1, :data:`MAX_STATES`] and
+    ``max_iter`` and ``n_restarts`` are integers >= 1, else ValueError naming the argument."""
+    n_states = check_positive_int(n_states, "n_states")
+    if n_states > MAX_STATES:
+        raise ValueError(
+            f"n_states must be at most {MAX_STATES} (the HMM's transition matrix is n_states^2), "
+            f"got {n_states}"
+        )
+    check_positive_int(max_iter, "max_iter")
+    return n_states, check_positive_int(n_restarts, "n_restarts")
+
+
 def fit_hmm(
     symbols: np.ndarray,
     n_states: int = 8,
@@ -448,16 +467,15 @@ def fit_hmm(
             result does not depend on ``n_jobs``).
         n_jobs: threads running restarts at once (the compiled kernels release the GIL).
     """
-    if int(n_states) != n_states or n_states < 1:
-        raise ValueError(f"n_states must be a positive integer, got {n_states!r}")
-    if n_restarts < 1:
-        raise ValueError(f"n_restarts must be >= 1, got {n_restarts}")
+    n_states, n_restarts = check_hmm_counts(n_states, max_iter, n_restarts)
     symbols = np.asarray(symbols)
     if n_symbols is None:
         n_symbols = int(check_symbols(symbols, np.iinfo(np.int64).max).max()) + 1
     if n_jobs < 1:
         raise ValueError(f"n_jobs must be >= 1, got {n_jobs}")
-    rng = np.random.default_rng(random_state)
+    rng = np.random.default_rng(
+        check_seed(random_state, "random_state") if is_integer(random_state) else random_state
+    )
     starts = [random_start(int(n_states), int(n_symbols), rng) for _ in range(n_restarts)]
 
     def run(start: DiscreteHMM) -> tuple[DiscreteHMM, float, int, bool]:

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from hcs_gym.checks import NotFittedError
+from hcs_gym.checks import NotFittedError, check_seed, is_integer
 from hcs_gym.files import ModelFileError, check_array, read_model_file, write_model_file
 from hcs_gym.similarity.hmm import (
     DEFAULT_MAX_ITER,
@@ -32,6 +32,7 @@ from hcs_gym.similarity.hmm import (
     DEFAULT_TOL,
     DiscreteHMM,
     HMMFit,
+    check_hmm_counts,
     check_symbols,
     fit_hmm,
     sequence_bounds,
@@ -115,8 +116,7 @@ class HMMSettings:
     n_jobs: int = 1
 
     def __post_init__(self) -> None:
-        if int(self.n_states) != self.n_states or self.n_states < 1:
-            raise ValueError(f"n_states must be a positive integer, got {self.n_states!r}")
+        check_hmm_counts(self.n_states, self.max_iter, self.n_restarts)
         if not 0.0 <= self.eps < 1.0:
             raise ValueError(f"eps must be in [0, 1), got {self.eps}")
 
@@ -141,10 +141,14 @@ class HMMSettings:
         return asdict(self)
 
 
+SCORED = " (the scored trajectory)"
+"""What :meth:`StochasticSimilarity.symbols` calls each of its trajectories in a message."""
+
+
 def seed_from(random_state: int | np.random.Generator | None) -> int:
     """One integer seed from an int, a Generator (one draw) or None (fresh entropy)."""
-    if isinstance(random_state, int | np.integer):
-        return int(random_state)
+    if is_integer(random_state):
+        return check_seed(random_state, "random_state")
     return int(np.random.default_rng(random_state).integers(2**63 - 1))
 
 
@@ -254,8 +258,8 @@ class StochasticSimilarity:
 
     Args:
         frame: samples per frame k (16), 50 % overlap, full frames only.
-        codebook_size: LBG codewords 2^m (128), or ``"auto"`` (:class:`Symboliser`).
-        n_states: HMM states (8).
+        codebook_size: LBG codewords 2^m (128), at most 2^16, or ``"auto"`` (:class:`Symboliser`).
+        n_states: HMM states (8), at most 1,000 (the HMM's A matrix is n^2).
         eps: smoothing floor of lambda-hat (1e-4).
         transforms: "fft"/"fwt" per trajectory dimension; default from the channel roles (state ->
             FFT, command -> FWT).
@@ -266,7 +270,8 @@ class StochasticSimilarity:
         min_frames: skip pieces with fewer full frames, with a warning (``None``: refuse pieces shorter
             than one frame).
         tol, max_iter, n_restarts, n_jobs: the Baum–Welch stopping rule and restarts (:class:`HMMSettings`).
-        random_state: seed of the LBG splits and the HMM starts; fixed -> deterministic results.
+        random_state: seed in [0, 2**63) of the LBG splits and the HMM starts; fixed -> deterministic
+            results. Every argument is checked when ``fit`` starts (a ValueError naming it).
 
     Fitted attributes: ``symboliser_`` (with ``channels_``, ``sample_period_s_``, ``codebook_size_``,
     ``n_skipped_``), ``settings_``, ``reference_symbols_`` (a :data:`SymbolGroup`),
@@ -333,10 +338,10 @@ class StochasticSimilarity:
         """Fit scaling, codebook and reference HMM on the reference trajectories (one, a sequence, or
         a mapping of named groups)."""
         lbg_seed, hmm_seed = self._seeds()
-        symboliser = self._symboliser(lbg_seed)
+        symboliser, settings = self._symboliser(lbg_seed), self._settings(hmm_seed)  # both check arguments
         group = symboliser.symbols_of_features(symboliser.fit_features(reference_trajectories))
         group = check_group(group, symboliser.n_symbols, "reference")
-        self._set_reference(symboliser, self._settings(hmm_seed), group)
+        self._set_reference(symboliser, settings, group)
         return self
 
     # -- files ---------------------------------------------------------------------------------------
@@ -473,8 +478,8 @@ class StochasticSimilarity:
         """Symbols of one trajectory or a group of them, on the reference's scale and codebook, at its
         rate; ``channels``/``sample_period_s`` describe bare arrays (default: the measure's own)."""
         self._check_fitted()
-        group = described(trajectories, "trajectories", channels, sample_period_s)
-        return self.symboliser_.transform_group(group)
+        group = described(trajectories, "trajectories", channels, sample_period_s, SCORED)
+        return self.symboliser_.transform_group(group, "trajectories", SCORED)
 
     def log_likelihood(self, trajectories: Any, **description: Any) -> float:
         """Per-symbol log P(O | lambda-hat_ref) of trajectories (natural log; eq. 12's log P_i,ref)."""
@@ -553,10 +558,14 @@ class StochasticSimilarity:
 
 
 def described(
-    trajectories: Any, name: str, channels: Sequence[str] | None, sample_period_s: float | None
+    trajectories: Any,
+    name: str,
+    channels: Sequence[str] | None,
+    sample_period_s: float | None,
+    what: str = "",
 ) -> Any:
     """``trajectories`` as they are, or - given ``channels``/``sample_period_s`` for bare arrays - as
     a list of :class:`~hcs_gym.similarity.trajectories.SampledTrajectory`."""
     if channels is None and sample_period_s is None:
         return trajectories
-    return as_sampled_group(trajectories, name, channels, sample_period_s)
+    return as_sampled_group(trajectories, name, channels, sample_period_s, what)

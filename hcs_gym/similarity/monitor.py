@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from hcs_gym.checks import check_positive_int
 from hcs_gym.similarity.measure import StochasticSimilarity
 from hcs_gym.similarity.resample import same_period
 from hcs_gym.similarity.trajectories import SampledTrajectory
@@ -26,6 +27,7 @@ from hcs_gym.similarity.wrapper import resolve_reference
 
 def window_probabilities(expert: StochasticSimilarity, symbols: np.ndarray, window: int) -> np.ndarray:
     """Per-symbol p of every window of ``window`` symbols (offline; len(symbols) - window + 1 values)."""
+    window = check_positive_int(window, "window")
     model = expert.reference_model_
     log_p = model.window_log_likelihoods(symbols, window, model.stationary_distribution())
     return np.exp(log_p / window)
@@ -47,9 +49,7 @@ class LearningMonitor:
 
     def __init__(self, expert: Any, window_symbols: int = 50, dt_s: float | None = None) -> None:
         self.expert = resolve_reference(expert)
-        if int(window_symbols) != window_symbols or window_symbols < 1:
-            raise ValueError(f"window_symbols must be a positive integer, got {window_symbols!r}")
-        self.window_symbols = int(window_symbols)
+        self.window_symbols = check_positive_int(window_symbols, "window_symbols")
         period = self.expert.symboliser_.sample_period_s_
         if dt_s is not None and not same_period(float(dt_s), period):
             raise ValueError(

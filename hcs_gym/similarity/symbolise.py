@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from hcs_gym.checks import NotFittedError
+from hcs_gym.checks import NotFittedError, is_integer
 from hcs_gym.similarity.codebook_size import choose_codebook_size
 from hcs_gym.similarity.features import (
     check_frame,
@@ -47,18 +47,24 @@ from hcs_gym.similarity.trajectories import (
 )
 from hcs_gym.similarity.vq import Codebook, lbg
 
+MAX_CODEBOOK_SIZE = 2**16
+"""Bound of the codebook size 2^m: the HMMs' B matrices are n_states x 2^m (the article uses 2^7)."""
 CodebookSize = int | str
 """A power of two, or ``"auto"`` (:func:`hcs_gym.similarity.codebook_size.choose_codebook_size`)."""
 
 
 def check_codebook_size(codebook_size: CodebookSize) -> CodebookSize:
-    """A power of two >= 1 or ``"auto"``."""
-    if codebook_size == "auto":
+    """A power of two in [1, :data:`MAX_CODEBOOK_SIZE`] (an int) or ``"auto"``, else ValueError."""
+    if isinstance(codebook_size, str) and codebook_size == "auto":
         return "auto"
-    if isinstance(codebook_size, bool | str) or int(codebook_size) != codebook_size or codebook_size < 1:
-        raise ValueError(f"codebook_size must be a power of two 2^m >= 1 or 'auto', got {codebook_size!r}")
+    if not is_integer(codebook_size) or not 1 <= codebook_size <= MAX_CODEBOOK_SIZE:
+        raise ValueError(
+            f"codebook_size must be a power of two 2^m in [1, 2^16] or 'auto', got {codebook_size!r}"
+        )
     if int(codebook_size) & (int(codebook_size) - 1):
-        raise ValueError(f"codebook_size must be a power of two 2^m >= 1 or 'auto', got {codebook_size!r}")
+        raise ValueError(
+            f"codebook_size must be a power of two 2^m in [1, 2^16] or 'auto', got {codebook_size!r}"
+        )
     return int(codebook_size)
 
 
@@ -275,11 +281,13 @@ class Symboliser:
         sequences = [codebook.quantise(f) for f in features]
         return np.concatenate(sequences), np.array([s.shape[0] for s in sequences], dtype=np.int64)
 
-    def transform_group(self, group: Any, name: str = "trajectories") -> tuple[np.ndarray, np.ndarray]:
+    def transform_group(
+        self, group: Any, name: str = "trajectories", what: str = ""
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Symbols of every trajectory of a group, concatenated, and each one's length (short pieces
-        skipped or refused by ``min_frames``)."""
+        skipped or refused by ``min_frames``); messages name each ``name[i]`` and ``what``."""
         members = group_members(group, name)
-        names = [f"{name}[{i}]" for i in range(len(members))]
+        names = [f"{name}[{i}]{what}" for i in range(len(members))]
         pieces = [self.sampled(member, n) for member, n in zip(members, names, strict=True)]
         kept = self._kept(pieces, names, name)
         features = [

@@ -73,7 +73,9 @@ def roles_of(transforms: Sequence[str]) -> tuple[str, ...]:
     inverse = {transform: role for role, transform in ROLE_TRANSFORMS.items()}
     unknown = [t for t in transforms if t not in inverse]
     if unknown:
-        raise ValueError(f"unknown transform(s) {unknown}; each dimension uses one of {tuple(inverse)}")
+        raise ValueError(
+            f"transforms: unknown transform(s) {unknown}; each dimension uses one of {tuple(inverse)}"
+        )
     return tuple(inverse[t] for t in transforms)
 
 
@@ -222,9 +224,11 @@ def as_sampled_group(
     name: str = "group",
     channels: Sequence[str] | None = None,
     sample_period_s: float | None = None,
+    what: str = "",
 ) -> list[SampledTrajectory]:
-    """Every trajectory of a group as a checked :class:`SampledTrajectory` (named ``name[i]``)."""
+    """Every trajectory of a group as a checked :class:`SampledTrajectory` (named ``name[i]`` and
+    ``what``, e.g. ``" (the scored trajectory)"``)."""
     return [
-        as_sampled(member, f"{name}[{i}]", channels, sample_period_s)
+        as_sampled(member, f"{name}[{i}]{what}", channels, sample_period_s)
         for i, member in enumerate(group_members(group, name))
     ]

@@ -32,6 +32,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
+from hcs_gym.checks import is_integer
 from hcs_gym.layout import COMMAND_SLICE, DT_S, STATE_SLICE
 from hcs_gym.similarity.features import n_full_frames
 from hcs_gym.similarity.measure import StochasticSimilarity
@@ -58,6 +59,19 @@ def resolve_reference(reference: Any, **similarity_kwargs: Any) -> StochasticSim
 def default_min_steps(similarity: StochasticSimilarity) -> int:
     """Fewest steps giving at least one symbol per HMM state."""
     return int(similarity.frame + (similarity.frame // 2) * (similarity.settings_.n_states - 1))
+
+
+def check_min_steps(similarity: StochasticSimilarity, min_steps: Any) -> int:
+    """``min_steps`` (samples of the shortest episode scored; None: :func:`default_min_steps`) as an
+    int of at least one frame (one symbol), else ValueError naming ``min_steps``."""
+    if min_steps is None:
+        return default_min_steps(similarity)
+    if not is_integer(min_steps) or min_steps < similarity.min_samples:
+        raise ValueError(
+            f"min_steps must be an integer >= one frame ({similarity.min_samples} samples: one symbol), "
+            f"got {min_steps!r}"
+        )
+    return int(min_steps)
 
 
 def score_or_reason(
@@ -139,11 +153,7 @@ class HMMSimilarity(gym.Wrapper):
         )
         config = getattr(env.unwrapped, "config", None)
         self.sample_period_s = DT_S * int(getattr(config, "action_repeat", 1))
-        self.min_steps = default_min_steps(self.similarity) if min_steps is None else int(min_steps)
-        if self.min_steps < self.similarity.min_samples:
-            raise ValueError(
-                f"min_steps must be >= one frame ({self.similarity.min_samples}), got {self.min_steps}"
-            )
+        self.min_steps = check_min_steps(self.similarity, min_steps)
         self._rows: list[np.ndarray] = []
         self._state: np.ndarray | None = None
 
@@ -202,7 +212,7 @@ def score_rollouts(
     from tqdm.auto import tqdm
 
     similarity = resolve_reference(reference)
-    minimum = default_min_steps(similarity) if min_steps is None else int(min_steps)
+    minimum = check_min_steps(similarity, min_steps)
     results = [
         score_or_reason(similarity, rollout, minimum)
         for rollout in tqdm(rollouts, desc="sigma", unit="rollout", disable=not progress)

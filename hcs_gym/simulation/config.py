@@ -19,6 +19,10 @@ from hcs_gym.road.geometry import Road
 from hcs_gym.road.random_road import RandomRoadConfig
 from hcs_gym.road.resolve import resolve_road
 
+MAX_TIME_LIMIT_S = 86_400.0
+"""Bound of an env's ``time_limit_s`` (one day, 4.32 million physics steps at 50 Hz): what the
+recorded datasets hold at most per episode (:data:`hcs_gym.recording.manifest.MAX_EPISODE_STEPS`)."""
+
 
 @dataclass(frozen=True)
 class EnvConfig:
@@ -47,10 +51,10 @@ class EnvConfig:
         vehicle = _parameters(vehicle, VehicleParams, "vehicle", DEFAULT_VEHICLE)
         random_road = _parameters(random_road, RandomRoadConfig, "random_road", RandomRoadConfig())
         time_limit_s = check_finite_number(time_limit_s, "time_limit_s")
-        if time_limit_s < DT_S:
+        if not DT_S <= time_limit_s <= MAX_TIME_LIMIT_S:
             raise ValueError(
-                f"time_limit_s must be finite and > 0, at least one physics step of {DT_S} s, "
-                f"got {time_limit_s!r}"
+                f"time_limit_s must be finite, at least one physics step of {DT_S} s and at most "
+                f"{MAX_TIME_LIMIT_S:,.0f} s (one day), got {time_limit_s!r}"
             )
         action_repeat = check_positive_int(action_repeat, "action_repeat")
         time_limit_steps = round(time_limit_s / DT_S)
