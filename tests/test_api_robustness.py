@@ -19,6 +19,7 @@ from hcs_gym.representation import InputRepresentation
 from hcs_gym.road.geometry import Road
 from hcs_gym.similarity.measure import StochasticSimilarity
 from hcs_gym.similarity.monitor import LearningMonitor
+from hcs_gym.similarity.wrapper import check_min_steps
 from hcs_gym.vector_env import HCSDrivingVectorEnv
 
 OBS_SPACE = gym.spaces.Box(-10.0, 10.0, (4,), np.float32)
@@ -149,3 +150,12 @@ def test_rl_policy_file_action_repeat_is_bounded_by_an_episode(monkeypatch, tmp_
     monkeypatch.setattr(policy_file, "read_model_file", lambda *args, **kwargs: (header, {}))
     with pytest.raises(ValueError, match=r"policy\.npz: action_repeat must be at most 15000 steps"):
         policy_file.read_policy_file(tmp_path / "policy.npz")
+
+
+@pytest.mark.parametrize("min_steps", [15, 16.0, float("nan"), "20"])
+def test_wrapper_min_steps_is_an_int_of_at_least_one_frame(fitted, min_steps):
+    with pytest.raises(
+        ValueError, match=r"min_steps must be an integer >= one frame \(16 samples: one symbol\)"
+    ):
+        check_min_steps(fitted, min_steps)
+    assert check_min_steps(fitted, 16) == 16

@@ -167,7 +167,7 @@ def test_bad_reset_speeds_raise(env: HCSDrivingEnv, speed: object, message: str)
 
 def test_seeds_are_integers_at_least_zero(env: HCSDrivingEnv) -> None:
     for seed in (True, -1, "1", 1.5):
-        with pytest.raises(ValueError, match=r"^seed must be an integer >= 0"):
+        with pytest.raises(ValueError, match=r"^seed must be an integer in \[0, 2\*\*63\)"):
             env.reset(seed=seed)
     assert np.array_equal(env.reset(seed=np.int64(3))[0], env.reset(seed=3)[0])
     venv = HCSDrivingVectorEnv(2)
@@ -175,7 +175,7 @@ def test_seeds_are_integers_at_least_zero(env: HCSDrivingEnv) -> None:
         (True, "seed must be None"),
         (1.5, "seed must be None"),
         ("ab", "seed must be None"),
-        ([0, True], r"seed\[1\] must be an integer >= 0"),
+        ([0, True], r"seed\[1\] must be an integer in \[0, 2\*\*63\)"),
         ([0, -1], r"seed\[1\]"),
     ):
         with pytest.raises(ValueError, match=f"^{message}"):

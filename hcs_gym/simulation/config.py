@@ -53,7 +53,7 @@ class EnvConfig:
         time_limit_s = check_finite_number(time_limit_s, "time_limit_s")
         if not DT_S <= time_limit_s <= MAX_TIME_LIMIT_S:
             raise ValueError(
-                f"time_limit_s must be finite, at least one physics step of {DT_S} s and at most "
+                f"time_limit_s must be finite and > 0, at least one physics step of {DT_S} s, and at most "
                 f"{MAX_TIME_LIMIT_S:,.0f} s (one day), got {time_limit_s!r}"
             )
         action_repeat = check_positive_int(action_repeat, "action_repeat")
