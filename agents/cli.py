@@ -12,7 +12,9 @@ parsing, that its outputs can be written (:mod:`agents.commands._outputs`) befor
 
 Errors are reported here, once for every command: a ValueError or OSError prints one line
 ``hcs-gym CMD: error: ...`` to stderr and exits 2 (``--debug``: the traceback instead); Ctrl-C exits
-130. Usage errors are argparse's (exit 2). ``hcs-gym`` without a command prints the help and exits 0.
+130. Usage errors are argparse's (exit 2); a number out of its option's range (the ``type=`` of
+:mod:`agents.commands._options`) is one ``hcs-gym CMD: error: argument --X: ...`` line, exit 2.
+``hcs-gym`` without a command prints the help and exits 0.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import sys
 from collections.abc import Sequence
 
 from agents import commands
-from agents.commands._options import HelpFormatter
+from agents.commands._options import CommandParser, HelpFormatter, OptionValueError
 
 DESCRIPTION = "Learn, validate and replicate human control strategy in driving (Nechyba & Xu)."
 EXIT_ERROR = 2
@@ -46,7 +48,7 @@ def package_version() -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     """Collect every command module of :mod:`agents.commands` into one argparse parser."""
-    parser = argparse.ArgumentParser(prog="hcs-gym", description=DESCRIPTION, formatter_class=HelpFormatter)
+    parser = CommandParser(prog="hcs-gym", description=DESCRIPTION, formatter_class=HelpFormatter)
     parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     parser.add_argument(
         "--debug", action="store_true", help="show the traceback of an error instead of a one-line message"
@@ -70,7 +72,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the process exit code."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except OptionValueError as error:  # a number out of its option's range: like a command's ValueError
+        print(error, file=sys.stderr)
+        return EXIT_ERROR
     if args.command is None:
         parser.print_help()
         return 0

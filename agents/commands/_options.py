@@ -9,8 +9,10 @@ agents.cascade.activations.CANDIDATE_POOLS and agents.imitation.bc.ACTIVATIONS.
 from __future__ import annotations
 
 import argparse
+import math
 import re
-from collections.abc import Sequence
+import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -44,6 +46,44 @@ PERTURBATION_DEFAULTS = {"hold_steps": 50, "active_fraction": 0.5, "seed": 0}
 """The --perturb-* defaults of record and drive: the presets' demonstrations'
 (hcs_gym.recording.perturbation.DEMONSTRATION_PERTURBATION)."""
 
+# Bounds of the numeric options (docs/limits.md, "Command-line options"). The physical ones repeat
+# hcs_gym.layout's and hcs_gym.limits' numbers (tests/test_cli_numeric_options.py checks them) so that
+# building the parser imports nothing heavy; the counts are what a 2-core machine finishes in a day.
+SEED_MAX = 2**63 - 1
+"""Seeds are integers in [0, 2**63) (hcs_gym.checks.SEED_LIMIT)."""
+EPISODE_STEPS = 15_000
+"""Steps of one 300 s episode at 50 Hz (hcs_gym.limits.EPISODE_STEPS): bound of counts of env steps."""
+EPISODE_S = 300.0
+"""The env's default time limit, s (hcs_gym.layout.DEFAULT_TIME_LIMIT_S): bound of durations."""
+DT_S = 0.02
+"""The env's step, s (hcs_gym.layout.DT_S)."""
+MAX_LENGTH_M = 100_000.0
+"""Bound of road lengths and radii, m (hcs_gym.limits.MAX_ROAD_LENGTH_M)."""
+STEER_LIMIT_RAD = 0.2
+"""The steering limit, rad (hcs_gym.layout.STEER_LIMIT_RAD): bound of steering deadbands and pulses."""
+FORCE_LIMIT_N = 8000.0
+"""The largest force command's magnitude, N (-hcs_gym.layout.FORCE_MIN_N): bound of force pulses."""
+N_PREVIEW = 15
+"""Road preview points of the observation (hcs_gym.layout.N_PREVIEW): bound of ``--n-r``."""
+MAX_HIDDEN_UNITS = 1_000
+"""Bound of a cascade network's hidden units and candidate pool."""
+MAX_LAYER_WIDTH = 10_000
+"""Bound of one hidden layer's width of the behaviour-cloning MLP."""
+MAX_LAYERS = 100
+"""Bound of the behaviour-cloning MLP's hidden layers."""
+MAX_EPOCHS = 100_000
+"""Bound of training epochs, and of the patience counted in them."""
+MAX_ROUNDS = 100
+"""Bound of DAgger rounds (each drives every road and retrains)."""
+MAX_ROADS = 10_000
+"""Bound of counts of roads, episodes and runs."""
+MAX_CARS = 1_000
+"""Bound of cars simulated at once."""
+MAX_TIMESTEPS = 10**9
+"""Bound of RL samples (and of the samples between checks or checkpoints)."""
+MAX_CODEWORDS = 65_536
+"""Bound of an LBG codebook's size."""
+
 
 class HelpFormatter(argparse.HelpFormatter):
     """argparse's formatter, appending "(default: X)" to every option that has a default.
@@ -61,6 +101,108 @@ class HelpFormatter(argparse.HelpFormatter):
         if isinstance(default, (list, tuple)) and not default:
             return text
         return f"{text} (default: {shown(default)})".lstrip()
+
+
+class OptionRangeError(argparse.ArgumentTypeError):
+    """A number that parsed but lies outside its option's range (raised by :func:`int_in`,
+    :func:`float_in`): :class:`CommandParser` reports it as one ``error:`` line, exit 2, like a
+    command's own ValueError; text that is no number stays an argparse usage error."""
+
+
+class OptionValueError(ValueError):
+    """An option's value out of range, with the line ``hcs-gym CMD: error: argument --X: ...``."""
+
+
+class CommandParser(argparse.ArgumentParser):
+    """argparse's parser; an :class:`OptionRangeError` raises :class:`OptionValueError` instead of
+    printing the usage and exiting (agents.cli prints it and returns 2)."""
+
+    def error(self, message: str) -> Any:  # type: ignore[override]
+        # argparse calls error() while handling the ArgumentError it raised from the type's error
+        handled = sys.exc_info()[1]
+        if isinstance(handled, argparse.ArgumentError) and isinstance(handled.__context__, OptionRangeError):
+            raise OptionValueError(f"{self.prog}: error: {message}")
+        super().error(message)
+
+
+def _range_text(lo: float, hi: float | None, lo_open: bool, unit: str) -> str:
+    """``in [lo, hi] unit`` as an error shows it; ``hi`` None: ``>= lo``; seeds: ``in [0, 2**63)``."""
+    if hi is None:
+        text = f"{'>' if lo_open else '>='} {shown(lo)}"
+    elif hi == SEED_MAX:
+        text = f"in [{shown(lo)}, 2**63)"
+    else:
+        text = f"in {'(' if lo_open else '['}{shown(lo)}, {shown(hi)}]"
+    return f"{text} {unit}".rstrip()
+
+
+def _got(text: str) -> str:
+    """The typed value as an error quotes it, cut to 40 characters."""
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
+
+
+def int_in(lo: int, hi: int | None, unit: str = "") -> Callable[[str], int]:
+    """An argparse ``type=``: a whole number in [lo, hi] (hi None: no upper bound), else
+    :class:`OptionRangeError` giving the range, which argparse prefixes with the option's name."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {_got(text)!r}") from None
+        if value < lo or (hi is not None and value > hi):
+            raise OptionRangeError(f"must be an integer {_range_text(lo, hi, False, unit)}, got {_got(text)}")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def float_in(lo: float, hi: float, unit: str = "", lo_open: bool = False) -> Callable[[str], float]:
+    """An argparse ``type=``: a finite number in [lo, hi] (``lo_open``: (lo, hi]), else
+    :class:`OptionRangeError` giving the range (nan and inf are out of every range)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {_got(text)!r}") from None
+        if not (math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi):
+            bounds = _range_text(lo, hi, lo_open, unit)
+            raise OptionRangeError(f"must be a finite number {bounds}, got {_got(text)}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+SEED = int_in(0, SEED_MAX)
+"""``type=`` of every seed."""
+STEPS = int_in(1, EPISODE_STEPS, "steps")
+"""``type=`` of counts of env steps (one episode at most)."""
+HIDDEN_UNITS = int_in(0, MAX_HIDDEN_UNITS)
+"""``type=`` of a cascade network's hidden units at most (0: the linear part only)."""
+CODEWORDS = int_in(1, MAX_CODEWORDS)
+"""``type=`` of an LBG codebook's size (a power of two: hcs_gym.similarity.symbolise checks it)."""
+DURATION_S = float_in(0.0, EPISODE_S, "s", lo_open=True)
+"""``type=`` of durations (one episode at most)."""
+ROADS = int_in(1, MAX_ROADS)
+"""``type=`` of counts of roads and episodes."""
+TIMESTEPS = int_in(1, MAX_TIMESTEPS)
+"""``type=`` of counts of RL samples."""
+ROAD_LENGTH = float_in(0.0, MAX_LENGTH_M, "m", lo_open=True)
+"""``type=`` of road lengths (a random road's minimum is RandomRoadConfig's)."""
+
+
+def speed_mps(text: str) -> float:
+    """``type=`` of speeds: [0, the car's top speed] m/s (hcs_gym.dynamics, imported when parsing)."""
+    from hcs_gym.dynamics import VehicleParams
+
+    top = math.floor(VehicleParams().top_speed_mps() * 100) / 100
+    return float_in(0.0, top, "m/s (the car's top speed)")(text)
+
+
+speed_mps.__name__ = "number"
 
 
 def shown(value: Any) -> str:
@@ -86,7 +228,7 @@ def add_quiet_argument(parser: argparse.ArgumentParser, what: str = "progress ba
 
 def add_seed_argument(parser: argparse.ArgumentParser, help: str) -> None:
     """``--seed S`` (an int, default 0)."""
-    parser.add_argument("--seed", type=int, default=0, metavar="S", help=help)
+    parser.add_argument("--seed", type=SEED, default=0, metavar="S", help=help)
 
 
 def add_out_argument(
@@ -122,13 +264,15 @@ def add_road_arguments(
     length_default: float | None = DEFAULT_ROAD_LENGTH_M,
 ) -> None:
     """``--road-seed S --road-length M``: which seeded random roads (hcs_gym.road), how long."""
-    parser.add_argument("--road-seed", type=int, default=seed_default, metavar="S", help=seed_help)
-    parser.add_argument("--road-length", type=float, default=length_default, metavar="M", help=length_help)
+    parser.add_argument("--road-seed", type=SEED, default=seed_default, metavar="S", help=seed_help)
+    parser.add_argument(
+        "--road-length", type=ROAD_LENGTH, default=length_default, metavar="M", help=length_help
+    )
 
 
 def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
     """``--episodes N --road-seed S --road-length M`` of record, drive and rollout."""
-    parser.add_argument("--episodes", type=int, default=1, metavar="N", help="episodes to drive")
+    parser.add_argument("--episodes", type=ROADS, default=1, metavar="N", help="episodes to drive")
     add_road_arguments(parser, "episode e drives the random road of seed S + e")
 
 
@@ -231,29 +375,30 @@ def add_perturbation_arguments(parser: argparse.ArgumentParser) -> None:
     """``--perturb STEER_RAD FORCE_N`` and ``--perturb-hold/-fraction/-seed`` (record, drive)."""
     parser.add_argument(
         "--perturb",
-        type=float,
+        type=float_in(0.0, FORCE_LIMIT_N),
         nargs=2,
         default=None,
         metavar=("STEER_RAD", "FORCE_N"),
         help="inject seeded pulses of these standard deviations into the applied command (the "
-        "presets' demonstrations use 0.01 800); the driver's intended command is stored too",
+        "presets' demonstrations use 0.01 800); the driver's intended command is stored too; "
+        f"STEER_RAD in [0, {STEER_LIMIT_RAD:g}], FORCE_N in [0, {FORCE_LIMIT_N:g}]",
     )
     parser.add_argument(
         "--perturb-hold",
-        type=int,
+        type=STEPS,
         default=PERTURBATION_DEFAULTS["hold_steps"],
         metavar="STEPS",
         help="steps each pulse is held, 50 steps = 1 s",
     )
     parser.add_argument(
         "--perturb-fraction",
-        type=float,
+        type=float_in(0.0, 1.0),
         default=PERTURBATION_DEFAULTS["active_fraction"],
         metavar="F",
         help="fraction of the hold windows that are perturbed",
     )
     parser.add_argument(
-        "--perturb-seed", type=int, default=PERTURBATION_DEFAULTS["seed"], metavar="S", help="pulse seed"
+        "--perturb-seed", type=SEED, default=PERTURBATION_DEFAULTS["seed"], metavar="S", help="pulse seed"
     )
 
 
@@ -264,6 +409,11 @@ def perturbation_of(args: argparse.Namespace) -> Any:
 
     if args.perturb is None:
         return None
+    if args.perturb[0] > STEER_LIMIT_RAD:
+        raise ValueError(
+            f"argument --perturb: STEER_RAD must be in [0, {STEER_LIMIT_RAD:g}] rad (the steering limit), "
+            f"got {args.perturb[0]:g}"
+        )
     try:
         return Perturbation(
             steer_std_rad=args.perturb[0],
@@ -283,10 +433,12 @@ def add_representation_arguments(parser: argparse.ArgumentParser, validation_hel
     parser.add_argument(
         "--validation", type=Path, nargs="+", default=None, metavar="PATH", help=validation_help
     )
-    parser.add_argument("--n-s", type=int, default=2, metavar="N", help="state samples, eq. (32)")
-    parser.add_argument("--n-c", type=int, default=2, metavar="N", help="command samples, eq. (33)")
-    parser.add_argument("--n-r", type=int, default=15, metavar="N", help="road points, eq. (34)")
-    parser.add_argument("--tau", type=int, default=1, metavar="STEPS", help="granularity, eq. (11)")
+    parser.add_argument("--n-s", type=STEPS, default=2, metavar="N", help="state samples, eq. (32)")
+    parser.add_argument("--n-c", type=STEPS, default=2, metavar="N", help="command samples, eq. (33)")
+    parser.add_argument(
+        "--n-r", type=int_in(1, N_PREVIEW), default=15, metavar="N", help="road points, eq. (34)"
+    )
+    parser.add_argument("--tau", type=STEPS, default=1, metavar="STEPS", help="granularity, eq. (11)")
     parser.add_argument(
         "--delay",
         type=delay_argument,
@@ -304,7 +456,7 @@ def add_training_arguments(
     (train, train-bc); ``deadband_default_help`` says the default in words when it is None."""
     parser.add_argument(
         "--dagger-rounds",
-        type=int,
+        type=int_in(0, MAX_ROUNDS),
         default=0,
         metavar="N",
         help="scripted drivers only: N rounds of expert relabelling of model-visited states",
@@ -323,20 +475,28 @@ def add_training_arguments(
 
 
 def delay_argument(text: str) -> int | str:
-    """``auto`` or a whole number of steps (InputRepresentation checks the value)."""
+    """``auto`` or whole steps in [0, one episode]."""
     if text == "auto":
         return text
     try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected 'auto' or whole steps, got {text!r}") from None
+        return _DELAY(text)
+    except OptionRangeError:
+        raise
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"expected 'auto' or whole steps, got {_got(text)!r}") from None
 
 
 def deadband_argument(text: str) -> float | str:
-    """``auto`` or a number of radians (HCSAgent's ``steer_deadband_rad``; it checks the value)."""
+    """``auto`` or radians in [0, the steering limit] (HCSAgent's ``steer_deadband_rad``)."""
     if text == "auto":
         return text
     try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected 'auto' or radians, got {text!r}") from None
+        return _DEADBAND(text)
+    except OptionRangeError:
+        raise
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"expected 'auto' or radians, got {_got(text)!r}") from None
+
+
+_DELAY = int_in(0, EPISODE_STEPS, "steps")
+_DEADBAND = float_in(0.0, STEER_LIMIT_RAD, "rad (the steering limit)")

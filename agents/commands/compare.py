@@ -11,6 +11,9 @@ from agents.commands._options import (
     BUDGET_NAMES,
     PRESET_NAMES,
     RL_ALGORITHMS,
+    ROADS,
+    SEED,
+    TIMESTEPS,
     add_out_argument,
     add_quiet_argument,
     add_road_arguments,
@@ -35,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--roads",
-        type=int,
+        type=ROADS,
         default=None,
         metavar="N",
         help="unseen roads of the criteria; sigma uses the held-out recordings' roads "
@@ -49,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         length_default=None,
     )
     parser.add_argument(
-        "--seeds", type=int, nargs="+", default=[0], metavar="S", help="noise / training seeds"
+        "--seeds", type=SEED, nargs="+", default=[0], metavar="S", help="noise / training seeds"
     )
     parser.add_argument(
         "--rl-algos",
@@ -60,7 +63,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--timesteps",
-        type=int,
+        type=TIMESTEPS,
         default=None,
         metavar="N",
         help="RL samples per algorithm (default: the budget's)",

@@ -34,7 +34,18 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from agents.commands._options import PRESET_NAMES, add_out_argument, add_quiet_argument, listing
+from agents.commands._options import (
+    DURATION_S,
+    HIDDEN_UNITS,
+    MAX_LENGTH_M,
+    PRESET_NAMES,
+    SEED,
+    add_out_argument,
+    add_quiet_argument,
+    float_in,
+    listing,
+    speed_mps,
+)
 from agents.commands._outputs import check_writable_dir
 
 HELP = "the article end to end: train HCS models, Table 3, skill criteria, Fig. 5 traces, Fig. 9 maps"
@@ -70,22 +81,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"presets to model, of: {listing(PRESET_NAMES)}",
     )
     parser.add_argument(
-        "--hidden", type=int, default=None, metavar="N", help="hidden units at most (default: the recipe's)"
+        "--hidden",
+        type=HIDDEN_UNITS,
+        default=None,
+        metavar="N",
+        help="hidden units at most (default: the recipe's)",
     )
-    parser.add_argument("--train-seed", type=int, default=0, metavar="S", help="random_state of training")
+    parser.add_argument("--train-seed", type=SEED, default=0, metavar="S", help="random_state of training")
     parser.add_argument(
-        "--radii", type=float, nargs="+", default=list(DEFAULT_RADII_M), metavar="M", help="s-curve radii, m"
+        "--radii",
+        type=float_in(0.0, MAX_LENGTH_M, "m", lo_open=True),
+        nargs="+",
+        default=list(DEFAULT_RADII_M),
+        metavar="M",
+        help="s-curve radii, m",
     )
     parser.add_argument(
         "--speeds",
-        type=float,
+        type=speed_mps,
         nargs="+",
         default=list(DEFAULT_SPEEDS_MPS),
         metavar="V",
         help="s-curve start speeds, m/s",
     )
     parser.add_argument(
-        "--trace-seconds", type=float, default=60.0, metavar="S", help="length of the Fig. 5 traces, s"
+        "--trace-seconds", type=DURATION_S, default=60.0, metavar="S", help="length of the Fig. 5 traces, s"
     )
     add_out_argument(parser, "output directory", default=Path("runs/demo"))
     add_quiet_argument(parser)
@@ -215,13 +235,9 @@ def check_arguments(args: argparse.Namespace) -> list[str]:
     drivers = [check_preset(d) for d in args.drivers]
     if len(set(drivers)) != len(drivers):
         raise ValueError(f"--drivers lists a driver twice: {drivers}")
-    if args.hidden is not None and args.hidden < 0:
-        raise ValueError(f"--hidden must be >= 0, got {args.hidden}")
-    if not args.trace_seconds > 0.0:
-        raise ValueError(f"--trace-seconds must be > 0, got {args.trace_seconds}")
     for name, grid in (("--radii", args.radii), ("--speeds", args.speeds)):
-        if any(b <= a for a, b in itertools.pairwise(grid)) or min(grid) < 0.0:
-            raise ValueError(f"{name} must be non-negative and strictly increasing, got {grid}")
+        if any(b <= a for a, b in itertools.pairwise(grid)):
+            raise ValueError(f"{name} must be strictly increasing, got {grid}")
     return drivers
 
 

@@ -20,11 +20,17 @@ import argparse
 from pathlib import Path
 
 from agents.commands._options import (
+    CODEWORDS,
+    HIDDEN_UNITS,
+    MAX_ROADS,
     PRESET_NAMES,
+    ROAD_LENGTH,
+    SEED,
     add_drive_window_arguments,
     add_quiet_argument,
     check_drive_window_arguments,
     check_driver_name,
+    int_in,
     listing,
 )
 from agents.commands._outputs import check_dataset_dir, check_writable_dir, is_dataset, removed_if_left_empty
@@ -41,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--name", required=True, metavar="NAME", help="your name, stored as the driver")
     parser.add_argument(
         "--runs",
-        type=int,
+        type=int_in(0, MAX_ROADS),
         default=DEFAULT_RUNS,
         metavar="N",
         help="runs to drive now (0: model the recorded ones)",
@@ -50,11 +56,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--out", type=Path, default=DEFAULT_OUT, metavar="DIR", help="your dataset, model and report go here"
     )
     parser.add_argument(
-        "--road-length", type=float, default=DEFAULT_ROAD_LENGTH_M, metavar="M", help="length of each road, m"
+        "--road-length",
+        type=ROAD_LENGTH,
+        default=DEFAULT_ROAD_LENGTH_M,
+        metavar="M",
+        help="length of each road, m",
     )
     add_drive_window_arguments(parser)
     parser.add_argument(
-        "--unseen", type=int, default=DEFAULT_UNSEEN, metavar="N", help="unseen random roads the model drives"
+        "--unseen",
+        type=int_in(0, MAX_ROADS),
+        default=DEFAULT_UNSEEN,
+        metavar="N",
+        help="unseen random roads the model drives",
     )
     parser.add_argument(
         "--presets",
@@ -64,12 +78,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"shipped presets to compare with, of: {listing(PRESET_NAMES)}",
     )
     parser.add_argument(
-        "--hidden", type=int, default=None, metavar="N", help="hidden units at most (default: the recipe's)"
+        "--hidden",
+        type=HIDDEN_UNITS,
+        default=None,
+        metavar="N",
+        help="hidden units at most (default: the recipe's)",
     )
-    parser.add_argument("--train-seed", type=int, default=0, metavar="S", help="random_state of training")
+    parser.add_argument("--train-seed", type=SEED, default=0, metavar="S", help="random_state of training")
     parser.add_argument(
         "--codebook-size",
-        type=int,
+        type=CODEWORDS,
         default=None,
         metavar="K",
         help="codewords of sigma (default: the study's)",

@@ -8,6 +8,7 @@ import sys
 from agents.commands._options import (
     PRESET_NAMES,
     RECORD_SPEED_MPS,
+    SEED,
     add_dataset_arguments,
     add_perturbation_arguments,
     add_quiet_argument,
@@ -33,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_dataset_arguments(parser)
     parser.add_argument(
-        "--noise-seed", type=int, default=0, metavar="S", help="seed of the driver's motor noise"
+        "--noise-seed", type=SEED, default=0, metavar="S", help="seed of the driver's motor noise"
     )
     add_speed_argument(parser, RECORD_SPEED_MPS)
     add_perturbation_arguments(parser)

@@ -8,7 +8,7 @@ from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from agents.commands._options import VIEWER_KEYS_HELP, add_skip_damaged_argument
+from agents.commands._options import VIEWER_KEYS_HELP, add_skip_damaged_argument, int_in
 
 if TYPE_CHECKING:
     from hcs_gym.recording.replayer import ReplayReport
@@ -20,7 +20,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("path", type=Path, metavar="PATH", help="a dataset directory")
     parser.add_argument(
         "--episode",
-        type=int,
+        type=int_in(0, None),
         action="append",
         default=None,
         metavar="K",
@@ -36,13 +36,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from hcs_gym.recording import load
+    from hcs_gym.recording.manifest import read_manifest
 
-    try:
-        episodes = load(args.path, args.episode, skip_damaged=args.skip_damaged)
-    except IndexError as error:  # an --episode the dataset does not hold: a bad argument
-        raise ValueError(str(error)) from error
-    if not episodes:
+    n_episodes = read_manifest(args.path).n_episodes
+    if n_episodes == 0:
         raise ValueError(f"{args.path} has no episodes")
+    for index in args.episode or ():
+        if index >= n_episodes:
+            raise ValueError(
+                f"--episode {index}: the dataset has {n_episodes} episode{'s' * (n_episodes != 1)} "
+                f"(0..{n_episodes - 1})"
+            )
+    episodes = load(args.path, args.episode, skip_damaged=args.skip_damaged)
     from hcs_gym.recording.replayer import replay_episode
     from hcs_gym.render.window import Window
 

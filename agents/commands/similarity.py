@@ -23,11 +23,16 @@ from pathlib import Path
 from typing import Any
 
 from agents.commands._options import (
+    CODEWORDS,
+    DT_S,
+    EPISODE_S,
+    ROADS,
     add_out_argument,
     add_quiet_argument,
     add_recordings_argument,
     add_road_arguments,
     add_seed_argument,
+    float_in,
 )
 from agents.commands._outputs import check_writable_dir, check_writable_file
 
@@ -55,7 +60,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--roads",
-        type=int,
+        type=ROADS,
         default=None,
         metavar="N",
         help="roll models out on N seeded random roads instead of their drivers' recorded roads",
@@ -70,14 +75,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--window",
-        type=float,
+        type=float_in(2 * DT_S, EPISODE_S, "s (2 samples to one episode)"),
         default=None,
         metavar="S",
         help="window of the Bayes classifier's aggregate statistics, s (default: the study's, 20)",
     )
     parser.add_argument(
         "--codebook-size",
-        type=int,
+        type=CODEWORDS,
         default=None,
         metavar="N",
         help="LBG codewords (default: chosen from the references, 512 on the presets; the article used 128)",

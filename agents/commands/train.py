@@ -11,8 +11,11 @@ from typing import TYPE_CHECKING, Any
 
 from agents.commands._options import (
     HCS_CANDIDATE_POOLS,
+    HIDDEN_UNITS,
+    MAX_HIDDEN_UNITS,
     add_representation_arguments,
     add_training_arguments,
+    int_in,
 )
 from agents.commands._outputs import check_writable_file
 
@@ -26,11 +29,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_representation_arguments(
         parser, "held-out datasets: the cascade's stopping rules and the held-out open-loop e_RMS"
     )
-    parser.add_argument("--hidden", type=int, default=10, metavar="N", help="hidden units at most")
-    parser.add_argument("--candidates", type=int, default=8, metavar="N", help="candidate pool")
+    parser.add_argument("--hidden", type=HIDDEN_UNITS, default=10, metavar="N", help="hidden units at most")
+    parser.add_argument(
+        "--candidates", type=int_in(1, MAX_HIDDEN_UNITS), default=8, metavar="N", help="candidate pool"
+    )
     parser.add_argument(
         "--patience",
-        type=int,
+        type=int_in(0, MAX_HIDDEN_UNITS),
         default=3,
         metavar="N",
         help="stop after N units without a lower monitored e_RMS, and keep the best size (0: grow all)",

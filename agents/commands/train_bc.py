@@ -5,7 +5,16 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from agents.commands._options import BC_ACTIVATIONS, add_representation_arguments, add_training_arguments
+from agents.commands._options import (
+    BC_ACTIVATIONS,
+    MAX_EPOCHS,
+    MAX_HIDDEN_UNITS,
+    MAX_LAYER_WIDTH,
+    MAX_LAYERS,
+    add_representation_arguments,
+    add_training_arguments,
+    int_in,
+)
 from agents.commands._outputs import check_writable_file
 from agents.commands.train import fit_and_save, load_recordings, representation_of
 
@@ -19,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     size = parser.add_mutually_exclusive_group()
     size.add_argument(
         "--match-hidden-units",
-        type=int,
+        type=int_in(1, MAX_HIDDEN_UNITS),
         default=10,
         metavar="N",
         help="size the MLP like a cascade network of N hidden units on the same inputs, eq. (1)",
@@ -28,16 +37,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--match-model", type=Path, default=None, metavar="HCS_MODEL", help="size it like this HCS model"
     )
     size.add_argument(
-        "--hidden-layers", type=int, nargs="+", default=None, metavar="N", help="explicit hidden layer sizes"
+        "--hidden-layers",
+        type=int_in(1, MAX_LAYER_WIDTH),
+        nargs="+",
+        default=None,
+        metavar="N",
+        help="explicit hidden layer sizes",
     )
-    parser.add_argument("--depth", type=int, default=2, metavar="N", help="hidden layers when matching")
+    parser.add_argument(
+        "--depth", type=int_in(1, MAX_LAYERS), default=2, metavar="N", help="hidden layers when matching"
+    )
     parser.add_argument(
         "--activation", choices=BC_ACTIVATIONS, default="tanh", help="the hidden layers' activation"
     )
-    parser.add_argument("--epochs", type=int, default=300, metavar="N", help="at most N epochs")
+    parser.add_argument(
+        "--epochs", type=int_in(1, MAX_EPOCHS), default=300, metavar="N", help="at most N epochs"
+    )
     parser.add_argument(
         "--patience",
-        type=int,
+        type=int_in(1, MAX_EPOCHS),
         default=20,
         metavar="N",
         help="stop after N epochs without a better validation loss",

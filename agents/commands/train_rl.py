@@ -6,11 +6,16 @@ import argparse
 import sys
 
 from agents.commands._options import (
+    MAX_CARS,
+    MAX_ROADS,
     RL_ALGORITHMS,
     RL_NORMALIZATIONS,
+    STEPS,
+    TIMESTEPS,
     add_out_argument,
     add_quiet_argument,
     add_seed_argument,
+    int_in,
 )
 from agents.commands._outputs import check_writable_dir
 
@@ -21,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--algo", required=True, choices=RL_ALGORITHMS, help="the algorithm")
     parser.add_argument(
         "--timesteps",
-        type=int,
+        type=TIMESTEPS,
         required=True,
         metavar="N",
         help="training budget: decisions, all cars summed",
@@ -30,14 +35,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_out_argument(parser, "output directory: policy, curve, checkpoints")
     parser.add_argument(
         "--n-envs",
-        type=int,
+        type=int_in(1, MAX_CARS),
         default=None,
         metavar="N",
         help="cars simulated at once (default: tuned per algorithm)",
     )
     parser.add_argument(
         "--action-repeat",
-        type=int,
+        type=STEPS,
         default=None,
         metavar="N",
         help="physics steps of 0.02 s per decision (default: tuned per algorithm)",
@@ -49,18 +54,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="observation normalisation (default: tuned per algorithm)",
     )
     parser.add_argument(
-        "--eval-roads", type=int, default=20, metavar="N", help="held-out 2 km roads checked (0: none)"
+        "--eval-roads",
+        type=int_in(0, MAX_ROADS),
+        default=20,
+        metavar="N",
+        help="held-out 2 km roads checked (0: none)",
     )
     parser.add_argument(
         "--eval-every",
-        type=int,
+        type=TIMESTEPS,
         default=None,
         metavar="N",
         help="samples between checks (default: timesteps / 20)",
     )
     parser.add_argument(
         "--checkpoint-every",
-        type=int,
+        type=TIMESTEPS,
         default=None,
         metavar="N",
         help="samples between checkpoints (default: none)",
