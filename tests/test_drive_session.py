@@ -240,7 +240,7 @@ def test_record_and_drive_share_the_demonstrations_perturbation_defaults() -> No
         (["--gamepad-deadzone", "1.5"], "--gamepad-deadzone: GamepadAxes.deadzone must be in [0, 1)"),
         (
             ["--perturb", "0.01", "800", "--perturb-hold", "0"],
-            "--perturb: perturbation hold_steps must be >= 1",
+            "argument --perturb-hold: must be an integer in [1, 15000] steps, got 0",
         ),
     ],
 )

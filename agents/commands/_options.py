@@ -65,6 +65,8 @@ FORCE_LIMIT_N = 8000.0
 """The largest force command's magnitude, N (-hcs_gym.layout.FORCE_MIN_N): bound of force pulses."""
 N_PREVIEW = 15
 """Road preview points of the observation (hcs_gym.layout.N_PREVIEW): bound of ``--n-r``."""
+FULL_LOCK_MAX_RAD = math.pi / 2
+"""Bound of an imported log's full steering lock, rad: a wheel turned at most a right angle."""
 MAX_HIDDEN_UNITS = 1_000
 """Bound of a cascade network's hidden units and candidate pool."""
 MAX_LAYER_WIDTH = 10_000

@@ -14,7 +14,13 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from agents.commands._options import add_write_mode_arguments, write_mode
+from agents.commands._options import (
+    DURATION_S,
+    FULL_LOCK_MAX_RAD,
+    add_write_mode_arguments,
+    float_in,
+    write_mode,
+)
 from agents.commands._outputs import check_dataset_dir, removed_if_left_empty
 
 HELP = (
@@ -37,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_write_mode_arguments(parser)
     parser.add_argument(
         "--max-gap-s",
-        type=float,
+        type=DURATION_S,
         default=1.0,
         metavar="S",
         help="a longer gap between samples starts a new episode",
@@ -47,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--full-lock-rad",
-        type=float,
+        type=float_in(0.0, FULL_LOCK_MAX_RAD, "rad", lo_open=True),
         default=None,
         metavar="X",
         help="full lock of normalised steering, rad (udacity: 25 degrees if omitted)",
