@@ -128,9 +128,12 @@ class CommandParser(argparse.ArgumentParser):
 
 
 def _range_text(lo: float, hi: float | None, lo_open: bool, unit: str) -> str:
-    """``in [lo, hi] unit`` as an error shows it; ``hi`` None: ``>= lo``; seeds: ``in [0, 2**63)``."""
+    """``in [lo, hi] unit`` as an error shows it; ``hi`` None: ``>= lo``; seeds: ``in [0, 2**63)``;
+    both infinite: nothing."""
     if hi is None:
         text = f"{'>' if lo_open else '>='} {shown(lo)}"
+    elif math.isinf(lo) and math.isinf(hi):
+        text = ""
     elif hi == SEED_MAX:
         text = f"in [{shown(lo)}, 2**63)"
     else:
@@ -171,7 +174,7 @@ def float_in(lo: float, hi: float, unit: str = "", lo_open: bool = False) -> Cal
             raise argparse.ArgumentTypeError(f"expected a number, got {_got(text)!r}") from None
         if not (math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi):
             bounds = _range_text(lo, hi, lo_open, unit)
-            raise OptionRangeError(f"must be a finite number {bounds}, got {_got(text)}")
+            raise OptionRangeError(f"must be a finite number {bounds}".rstrip() + f", got {_got(text)}")
         return value
 
     parse.__name__ = "number"
@@ -192,6 +195,9 @@ ROADS = int_in(1, MAX_ROADS)
 """``type=`` of counts of roads and episodes."""
 TIMESTEPS = int_in(1, MAX_TIMESTEPS)
 """``type=`` of counts of RL samples."""
+FINITE = float_in(-math.inf, math.inf)
+"""``type=`` of numbers whose range the command checks with its own message (--speed: the car's top
+speed; drive's --steer-rate and --gamepad-deadzone)."""
 ROAD_LENGTH = float_in(0.0, MAX_LENGTH_M, "m", lo_open=True)
 """``type=`` of road lengths (a random road's minimum is RandomRoadConfig's)."""
 
@@ -326,7 +332,7 @@ def output_path(args: argparse.Namespace, driver: str) -> Path:
 def add_speed_argument(parser: argparse.ArgumentParser, default_mps: float) -> None:
     """``--speed M/S``: every run's start speed (record, drive)."""
     parser.add_argument(
-        "--speed", type=float, default=default_mps, metavar="M/S", help="start speed, m/s (0: from rest)"
+        "--speed", type=FINITE, default=default_mps, metavar="M/S", help="start speed, m/s (0: from rest)"
     )
 
 
@@ -342,7 +348,11 @@ def add_drive_window_arguments(parser: argparse.ArgumentParser) -> None:
     """How the drive window runs (drive, model-me): --speed, --countdown, --input, --headless."""
     add_speed_argument(parser, DRIVE_SPEED_MPS)
     parser.add_argument(
-        "--countdown", type=float, default=3.0, metavar="S", help="countdown before each run, s"
+        "--countdown",
+        type=float_in(0.0, 60.0, "s"),
+        default=3.0,
+        metavar="S",
+        help="countdown before each run, s",
     )
     parser.add_argument(
         "--input",
@@ -367,10 +377,8 @@ def check_driver_name(name: str, option: str) -> None:
 
 
 def check_drive_window_arguments(args: argparse.Namespace) -> None:
-    """``--speed`` and ``--countdown`` in range, else ValueError naming them."""
+    """``--speed`` in range, else ValueError naming it (``--countdown``'s type bounds it)."""
     check_speed_argument(args)
-    if not args.countdown >= 0 or args.countdown > 60:
-        raise ValueError(f"--countdown must be in [0, 60] s, got {args.countdown:g}")
 
 
 def add_perturbation_arguments(parser: argparse.ArgumentParser) -> None:

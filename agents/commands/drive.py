@@ -6,6 +6,7 @@ import argparse
 
 from agents.commands._options import (
     DRIVE_KEYS_HELP,
+    FINITE,
     add_dataset_arguments,
     add_drive_window_arguments,
     add_perturbation_arguments,
@@ -27,14 +28,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_drive_window_arguments(parser)
     parser.add_argument(
         "--steer-rate",
-        type=float,
+        type=FINITE,
         default=0.5,
         metavar="RAD/S",
         help="keyboard steering rate up to 10 m/s (re-centring at twice it); faster it falls as (10/v)^2",
     )
     parser.add_argument(
         "--gamepad-deadzone",
-        type=float,
+        type=FINITE,
         default=0.08,
         metavar="F",
         help="fraction of the stick's travel around rest that does nothing",
