@@ -497,16 +497,21 @@ def delay_argument(text: str) -> int | str:
 
 
 def deadband_argument(text: str) -> float | str:
-    """``auto`` or radians in [0, the steering limit] (HCSAgent's ``steer_deadband_rad``)."""
+    """``auto`` or finite radians at most the steering limit; a negative value is left to HCSAgent's
+    ``steer_deadband_rad`` check, which names it."""
     if text == "auto":
         return text
     try:
-        return _DEADBAND(text)
+        value = FINITE(text)
     except OptionRangeError:
         raise
     except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f"expected 'auto' or radians, got {_got(text)!r}") from None
+    if value > STEER_LIMIT_RAD:
+        raise OptionRangeError(
+            f"must be at most {STEER_LIMIT_RAD:g} rad (the steering limit), got {_got(text)}"
+        )
+    return value
 
 
 _DELAY = int_in(0, EPISODE_STEPS, "steps")
-_DEADBAND = float_in(0.0, STEER_LIMIT_RAD, "rad (the steering limit)")
