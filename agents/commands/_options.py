@@ -88,7 +88,8 @@ MAX_CODEWORDS = 65_536
 
 
 class HelpFormatter(argparse.HelpFormatter):
-    """argparse's formatter, appending "(default: X)" to every option that has a default.
+    """argparse's formatter, appending a number option's range ("; in [1, 1000]", the ``bounds`` of its
+    ``type=``, :func:`int_in`, :func:`float_in`) and "(default: X)" to every option that has a default.
 
     Switches (default False) and options without a default (None) get nothing; a help text that
     already says "(default: ...)" - a default in words - is left as it is. Lists are shown as they
@@ -97,12 +98,26 @@ class HelpFormatter(argparse.HelpFormatter):
 
     def _get_help_string(self, action: argparse.Action) -> str | None:
         text = action.help or ""
+        bounds = getattr(action.type, "bounds", "")
+        if bounds and text:
+            text = f"{text}; {bounds}"
         default = action.default
         if "(default" in text or default is None or default is argparse.SUPPRESS or isinstance(default, bool):
             return text
         if isinstance(default, (list, tuple)) and not default:
             return text
         return f"{text} (default: {shown(default)})".lstrip()
+
+
+def shown(value: Any) -> str:
+    """``value`` as typed on the command line, with ``%`` escaped for argparse's help expansion."""
+    if isinstance(value, (list, tuple)):
+        text = " ".join(shown(item) for item in value)
+    elif isinstance(value, float):
+        text = f"{value:g}"
+    else:
+        text = str(value)
+    return text.replace("%", "%%")
 
 
 class OptionRangeError(argparse.ArgumentTypeError):
@@ -160,6 +175,7 @@ def int_in(lo: int, hi: int | None, unit: str = "") -> Callable[[str], int]:
         return value
 
     parse.__name__ = "integer"
+    parse.bounds = _range_text(lo, hi, False, unit)  # type: ignore[attr-defined]
     return parse
 
 
@@ -178,6 +194,7 @@ def float_in(lo: float, hi: float, unit: str = "", lo_open: bool = False) -> Cal
         return value
 
     parse.__name__ = "number"
+    parse.bounds = _range_text(lo, hi, lo_open, unit)  # type: ignore[attr-defined]
     return parse
 
 
@@ -211,17 +228,7 @@ def speed_mps(text: str) -> float:
 
 
 speed_mps.__name__ = "number"
-
-
-def shown(value: Any) -> str:
-    """``value`` as typed on the command line, with ``%`` escaped for argparse's help expansion."""
-    if isinstance(value, (list, tuple)):
-        text = " ".join(shown(item) for item in value)
-    elif isinstance(value, float):
-        text = f"{value:g}"
-    else:
-        text = str(value)
-    return text.replace("%", "%%")
+speed_mps.bounds = "in [0, the car's top speed] m/s"  # type: ignore[attr-defined]
 
 
 def listing(names: Sequence[str]) -> str:
@@ -332,7 +339,11 @@ def output_path(args: argparse.Namespace, driver: str) -> Path:
 def add_speed_argument(parser: argparse.ArgumentParser, default_mps: float) -> None:
     """``--speed M/S``: every run's start speed (record, drive)."""
     parser.add_argument(
-        "--speed", type=FINITE, default=default_mps, metavar="M/S", help="start speed, m/s (0: from rest)"
+        "--speed",
+        type=FINITE,
+        default=default_mps,
+        metavar="M/S",
+        help="start speed, m/s (0: from rest), at most the car's top speed",
     )
 
 
@@ -391,7 +402,7 @@ def add_perturbation_arguments(parser: argparse.ArgumentParser) -> None:
         metavar=("STEER_RAD", "FORCE_N"),
         help="inject seeded pulses of these standard deviations into the applied command (the "
         "presets' demonstrations use 0.01 800); the driver's intended command is stored too; "
-        f"STEER_RAD in [0, {STEER_LIMIT_RAD:g}], FORCE_N in [0, {FORCE_LIMIT_N:g}]",
+        f"STEER_RAD at most {STEER_LIMIT_RAD:g} (the steering limit), both",
     )
     parser.add_argument(
         "--perturb-hold",
@@ -515,3 +526,5 @@ def deadband_argument(text: str) -> float | str:
 
 
 _DELAY = int_in(0, EPISODE_STEPS, "steps")
+delay_argument.bounds = _DELAY.bounds  # type: ignore[attr-defined]
+deadband_argument.bounds = f"at most {STEER_LIMIT_RAD:g} rad"  # type: ignore[attr-defined]
