@@ -335,13 +335,20 @@ def path_cases(fx: Fixtures) -> list[Case]:
         (str(fx.dataset), "a dataset directory as the log"),
     ):
         add(
-            ["import-log", log, "--out", str(fx.root / "cli" / f"log-{Path(log).name}")],
+            [
+                "import-log",
+                "--format",
+                "udacity",
+                log,
+                "--out",
+                str(fx.root / "cli" / f"log-{Path(log).name}"),
+            ],
             bad,
             (Path(log).name,),
             needs_command="import-log",
         )
     add(
-        ["import-log", str(noise), "--out", str(UNWRITABLE / "ds")],
+        ["import-log", "--format", "udacity", str(noise), "--out", str(UNWRITABLE / "ds")],
         "--out unwritable (in /sys)",
         ("--out",),
         needs_command="import-log",
