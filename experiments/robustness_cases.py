@@ -289,7 +289,7 @@ def env_option_cases() -> list[Case]:
         ("road=5", {"road": 5}, ("road",)),
         ("road='this:Foo-v0' (imports a module)", {"road": "this:Foo-v0"}, ("this:Foo-v0", "road")),
     ]
-    words = (*NUMBER_WORDS, "unknown", "not", "bool", "str", "unexpected")
+    words = (*NUMBER_WORDS, "unknown", "not", "bool", "str", "unexpected", "needs about", "at most")
     cases = [
         Case("env options", "gym.make HCSDriving-v0", t, names=n, problems=words, call=make(**k))
         for t, k, n in bad
@@ -413,12 +413,6 @@ def road_cases() -> list[Case]:
         ("segments []", _spec(segments=[]), ("segment",), (*NUMBER_WORDS, "empty", "at least", "shape")),
         ("segments 'abc'", _spec(segments="abc"), ("segment",), (*NUMBER_WORDS, "shape")),
         ("segments [[1]]", _spec(segments=[[1.0]]), ("segment",), (*NUMBER_WORDS, "shape")),
-        (
-            "30 m in all (below the preview horizon)",
-            _spec(segments=[[30.0, 0.0]]),
-            ("length", "road", "horizon"),
-            (*NUMBER_WORDS, "short", "horizon"),
-        ),
         ("format_version 99", _spec(format_version=99), ("format_version",), NUMBER_WORDS),
         ("spec is a list", [1, 2], ("spec", "road"), ("mapping", "must", "list")),
     ]
@@ -434,6 +428,26 @@ def road_cases() -> list[Case]:
                 call=lambda s=spec: Road.from_spec(s),
             )
         )
+    cases.append(
+        Case(
+            "roads",
+            "Road.from_spec",
+            "30 m in all (shorter than the preview horizon: a valid Road, the env refuses it)",
+            ACCEPT,
+            call=lambda: Road.from_spec(_spec(segments=[[30.0, 0.0]])),
+            accept_check=lambda road: None if road.length_m == 30.0 else f"length {road.length_m}",
+        )
+    )
+    cases.append(
+        Case(
+            "roads",
+            "gym.make HCSDriving-v0 road=",
+            "30 m in all (shorter than the 100 m preview horizon)",
+            names=("road", "length"),
+            problems=(*NUMBER_WORDS, "short", "horizon", "at least"),
+            call=lambda: _env_with_road(_spec(segments=[[30.0, 0.0]])),
+        )
+    )
     for text, spec, names, problems in bad[:2]:
         cases.append(
             Case(

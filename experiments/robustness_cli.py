@@ -25,6 +25,9 @@ PATH_WORDS = (
     "is a file",
     "is a directory",
     "exists",
+    "has no episodes",
+    "the dataset has",
+    "holds no",
 )
 NUMERIC = "numeric options"
 """The category of the numeric-option cases (each bad input reads ``"--option value"``)."""

@@ -269,7 +269,7 @@ def recording_cases(fx: Fixtures, damaged: dict[str, Path]) -> list[Case]:
                 "recording.load",
                 text,
                 names=("episode",),
-                problems=("range", "out of", "invalid", "integer"),
+                problems=("range", "out of", "invalid", "integer", "is not one of"),
                 call=lambda e=episodes: load(fx.dataset, e),
             )
         )

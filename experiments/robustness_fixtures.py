@@ -278,8 +278,8 @@ def array_edit(name: str, make: Callable[[np.ndarray], Any]) -> Callable[[dict[s
 
 
 def with_nan(array: np.ndarray) -> np.ndarray:
-    """A float copy of ``array`` with its first value NaN."""
-    copy = np.array(array, dtype=np.float64)
+    """A copy of ``array`` with its first value NaN, in its own float dtype (float64 for integers)."""
+    copy = np.array(array, dtype=array.dtype if array.dtype.kind == "f" else np.float64)
     copy.flat[0] = np.nan
     return copy
 

@@ -36,7 +36,12 @@ def similarity_cases(fx: Fixtures) -> list[Case]:
     inf_ref[10, 0] = np.inf
     words = ("reference", "trajectory", "group")
     fit_bad = [
-        ("all-constant reference", np.ones((600, 5)), words, ("constant", "variance", "degenerate", "vary")),
+        (
+            "all-constant reference",
+            np.ones((600, 5)),
+            words,
+            ("constant", "variance", "degenerate", "variation"),
+        ),
         (
             "all-zero reference",
             np.zeros((600, 5)),
@@ -73,7 +78,6 @@ def similarity_cases(fx: Fixtures) -> list[Case]:
         ("trajectory of one sample (T=1)", ref[:1], ("frame", "samples", "short")),
         ("3 channels against a 5-channel reference", ref[:, :3], ("channel", "dimension", "column", "5")),
         ("NaN in the trajectory", nan_ref, ("nan", "finite")),
-        ("all-constant trajectory", np.ones((600, 5)), ("constant", "variance", "degenerate")),
     ]
     cases += [
         Case(
@@ -90,10 +94,20 @@ def similarity_cases(fx: Fixtures) -> list[Case]:
         Case(
             "similarity inputs",
             "StochasticSimilarity.score",
-            "trajectory of exactly one frame (T=16: documented minimum)",
+            "all-constant trajectory (a car standing still: valid to score; docs, Similarity)",
             ACCEPT,
+            call=lambda: fitted.score(np.ones((600, 5))),
+            accept_check=lambda s: None if 0.0 <= s < 0.5 else f"sigma {s} of a constant trajectory",
+        )
+    )
+    cases.append(
+        Case(
+            "similarity inputs",
+            "StochasticSimilarity.score",
+            "trajectory of exactly one frame (T=16: one symbol has no sigma; docs, Similarity)",
+            names=("symbol",),
+            problems=("cannot give", "at least"),
             call=lambda: fitted.score(ref[:16]),
-            accept_check=lambda s: None if np.isfinite(s) else f"sigma {s}",
         )
     )
     cases.append(
