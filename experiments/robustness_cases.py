@@ -22,7 +22,19 @@ from robustness_fixtures import Fixtures
 
 REFUSE = "refuse"
 ACCEPT = "accept"
-NUMBER_WORDS = ("must", "invalid", "expected", "finite", "positive", "integer", "number", "range", ">", "<")
+NUMBER_WORDS = (
+    "must",
+    "invalid",
+    "expected",
+    "finite",
+    "positive",
+    "integer",
+    "number",
+    "range",
+    ">",
+    "<",
+    "the dataset has",
+)
 """Words of a message that says what is wrong with a value."""
 FILE_WORDS = (
     "damaged",

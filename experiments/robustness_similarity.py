@@ -46,7 +46,7 @@ def similarity_cases(fx: Fixtures) -> list[Case]:
             "all-zero reference",
             np.zeros((600, 5)),
             words,
-            ("constant", "zero", "variance", "degenerate", "vary"),
+            ("constant", "zero", "variance", "degenerate", "variation"),
         ),
         ("reference of one sample (T=1)", ref[:1], words, ("frame", "samples", "short")),
         (
