@@ -355,6 +355,18 @@ def check_speed_argument(args: argparse.Namespace) -> None:
     check_speed(args.speed, VehicleParams(), "--speed")
 
 
+def add_recipe_training_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--hidden`` and ``--train-seed`` of a model trained by the preset recipe (demo, model-me)."""
+    parser.add_argument(
+        "--hidden",
+        type=HIDDEN_UNITS,
+        default=None,
+        metavar="N",
+        help="hidden units at most (default: the recipe's)",
+    )
+    parser.add_argument("--train-seed", type=SEED, default=0, metavar="S", help="random_state of training")
+
+
 def add_drive_window_arguments(parser: argparse.ArgumentParser) -> None:
     """How the drive window runs (drive, model-me): --speed, --countdown, --input, --headless."""
     add_speed_argument(parser, DRIVE_SPEED_MPS)

@@ -36,12 +36,11 @@ from typing import Any
 
 from agents.commands._options import (
     DURATION_S,
-    HIDDEN_UNITS,
     MAX_LENGTH_M,
     PRESET_NAMES,
-    SEED,
     add_out_argument,
     add_quiet_argument,
+    add_recipe_training_arguments,
     float_in,
     listing,
     speed_mps,
@@ -80,14 +79,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help=f"presets to model, of: {listing(PRESET_NAMES)}",
     )
-    parser.add_argument(
-        "--hidden",
-        type=HIDDEN_UNITS,
-        default=None,
-        metavar="N",
-        help="hidden units at most (default: the recipe's)",
-    )
-    parser.add_argument("--train-seed", type=SEED, default=0, metavar="S", help="random_state of training")
+    add_recipe_training_arguments(parser)
     parser.add_argument(
         "--radii",
         type=float_in(0.0, MAX_LENGTH_M, "m", lo_open=True),

@@ -21,13 +21,12 @@ from pathlib import Path
 
 from agents.commands._options import (
     CODEWORDS,
-    HIDDEN_UNITS,
     MAX_ROADS,
     PRESET_NAMES,
     ROAD_LENGTH,
-    SEED,
     add_drive_window_arguments,
     add_quiet_argument,
+    add_recipe_training_arguments,
     check_drive_window_arguments,
     check_driver_name,
     int_in,
@@ -77,14 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help=f"shipped presets to compare with, of: {listing(PRESET_NAMES)}",
     )
-    parser.add_argument(
-        "--hidden",
-        type=HIDDEN_UNITS,
-        default=None,
-        metavar="N",
-        help="hidden units at most (default: the recipe's)",
-    )
-    parser.add_argument("--train-seed", type=SEED, default=0, metavar="S", help="random_state of training")
+    add_recipe_training_arguments(parser)
     parser.add_argument(
         "--codebook-size",
         type=CODEWORDS,
