@@ -272,3 +272,57 @@ def test_version_2_metadata_loads_without_a_pace(event_queue, tmp_path) -> None:
     assert meta.pace is None and meta.schema_version == 2
     with pytest.raises(ValueError, match="pace values must be finite numbers"):
         EpisodeMetadata.from_json(json.dumps({**document, "schema_version": 3, "pace": {"fps": "x"}}), "bad")
+
+
+class FakeX11:
+    """libX11's XSetIOErrorHandler, recording the handlers the drive window installs."""
+
+    def __init__(self) -> None:
+        self.handlers: list[object] = []
+
+        def set_handler(handler: object) -> int:
+            self.handlers.append(handler)
+            return 0
+
+        self.XSetIOErrorHandler = set_handler
+
+
+def test_a_lost_x_connection_commits_the_run_before_xlib_ends_the_process(
+    event_queue, tmp_path, monkeypatch, capsys
+) -> None:
+    """Xlib's fatal IO error ends the process from C: the installed handler saves the run first."""
+    import os
+
+    from hcs_gym.render import x11
+
+    fake = FakeX11()
+    monkeypatch.setattr(x11, "libx11", lambda: fake)
+    saved_at_exit: list[int] = []
+
+    def exit_process(status: int) -> None:
+        saved_at_exit.append(len(load(tmp_path / "lost")))  # what a process ending here would leave
+        raise SystemExit(status)
+
+    monkeypatch.setattr(os, "_exit", exit_process)  # the handler's own exit, not pytest's
+
+    class LosesTheServer(Person):
+        def __call__(self, frame: SessionFrame) -> None:
+            super().__call__(frame)
+            if frame.phase is Phase.DRIVING and frame.step == 30:
+                assert fake.handlers == [x11._HANDLER]
+                x11.on_x_io_error(None)  # the X server goes away mid-run: what Xlib calls
+
+    with pytest.raises(SystemExit) as ended:
+        _drive(tmp_path / "lost", LosesTheServer())
+    assert ended.value.code == x11.X_IO_ERROR_EXIT_STATUS and saved_at_exit == [1]
+    (episode,) = load(tmp_path / "lost")
+    assert episode.metadata.end_reason == "session_ended" and 25 <= episode.n_steps <= 31
+    assert "the X connection was lost; 1 episode(s) of this session saved in" in capsys.readouterr().err
+    assert fake.handlers[-1] is None  # the previous handler (none) is put back
+
+
+def test_the_x_guard_does_nothing_off_x11() -> None:
+    from hcs_gym.render.x11 import x_connection_guard
+
+    with x_connection_guard(lambda: "nothing") as installed:  # SDL_VIDEODRIVER=dummy here
+        assert installed is False

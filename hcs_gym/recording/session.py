@@ -17,8 +17,9 @@ after the last run a *summary* of every run, until any key. Esc, closing the win
 the session at any time and save the run in progress (flagged truncated at its last step,
 ``end_reason`` ``"session_ended"``): a person's drive cannot be regenerated. So does a display that
 goes away under the window (``pygame.error``, raised again as
-:class:`~hcs_gym.render.window.WindowLostError` once the run is saved); only an X IO error on which
-Xlib ends the process itself cannot be caught.
+:class:`~hcs_gym.render.window.WindowLostError` once the run is saved), and so does a fatal X IO
+error (the X server gone, the window killed), on which Xlib ends the process:
+:func:`hcs_gym.render.x11.x_connection_guard` saves the run first.
 
 With a :class:`~hcs_gym.recording.perturbation.Perturbation`, seeded pulses are added to the applied
 command (a marker on the HUD while one is active) and the person's own command is stored as the
@@ -64,6 +65,7 @@ from hcs_gym.render import Renderer
 from hcs_gym.render.hud import KMH_PER_MPS, HudOverlay
 from hcs_gym.render.pace import PaceMeter
 from hcs_gym.render.window import Window, WindowClosedError, WindowLostError, progress_line
+from hcs_gym.render.x11 import x_connection_guard
 
 InputMode = Literal["auto", "keyboard", "gamepad"]
 DRIVE_SPEED_MPS = 10.0
@@ -407,8 +409,14 @@ def drive_session(
             session = _Session(
                 env, window, human, DriverInfo(driver_name, "human", human.params), writer, plan, result
             )
+
+            def save_before_exit() -> str:
+                session.save_unfinished()
+                return f"{len(result.episodes)} episode(s) of this session saved in {out}"
+
             try:
-                session.drive()
+                with x_connection_guard(save_before_exit):  # a no-op unless SDL draws on X11
+                    session.drive()
             except (WindowClosedError, KeyboardInterrupt):
                 session.save_unfinished()
             except WindowLostError as lost:

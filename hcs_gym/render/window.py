@@ -8,8 +8,8 @@ until the next road is set. pygame reports a display that went away (the X conne
 video system shut down) as ``pygame.error`` from the event queue or from ``display.flip``; the window
 raises it as :class:`WindowLostError`, an ``OSError``, so callers can save what they hold first.
 
-Xlib itself may end the process on a fatal X IO error (its default handler calls ``exit``), before
-Python sees anything; nothing here can catch that case.
+Xlib itself ends the process on a fatal X IO error (its default handler calls ``exit``) before Python
+sees anything: :func:`hcs_gym.render.x11.x_connection_guard` is the drive session's answer to that.
 """
 
 from __future__ import annotations
