@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from hmmlearn.hmm import CategoricalHMM
 
-from hcs_gym.reporting import machine_line, script_parser
+from hcs_gym.reporting import machine_line, pendulum_steps_per_s, script_parser
 from hcs_gym.similarity import HMMSettings, StochasticSimilarity, Symboliser
 from hcs_gym.similarity.hmm import DEFAULT_RESTARTS, DEFAULT_TOL, baum_welch, random_start
 from hcs_gym.similarity.synthetic import AGGRESSIVE, CALM, DrivingStyle, synthetic_trajectory
@@ -40,7 +40,9 @@ N_SAMPLES = 20_000
 EM_ITERATIONS = 50
 TARGET_SIGMA_S = 0.25
 TARGET_SCORE_S = 0.1
-
+SIGMA_NORMALISED_TARGET = 25_000
+"""sigma of the 20,000-sample pair in seconds x Pendulum-v1 steps/s of the same run: a machine-independent
+bound on the wall time (about 0.25 s at 100,000 Pendulum steps/s)."""
 
 def median_time(function: Callable[[], object], repeats: int) -> tuple[float, float, object]:
     """Median wall time and median process CPU time (s) of ``repeats`` calls, and the last result.
@@ -155,7 +157,16 @@ def main() -> int:
         verdict = ("yes" if wall <= target else "NO") if target is not None else ""
         goal = f"<= {target} s" if target is not None else ""
         print(f"{name:<38}{wall * 1e3:>7.1f} ms{cpu * 1e3:>7.1f} ms  {goal:<9}{verdict:>4}")
-    print(f"(sigma human vs model {sigma:.3f}, human vs aggressive rollout {score:.3f})\n")
+    print(f"(sigma human vs model {sigma:.3f}, human vs aggressive rollout {score:.3f})")
+    sigma_wall_s = next(wall for name, wall, _, _ in rows if name.startswith("sigma") and "n_jobs=1" in name)
+    pendulum = pendulum_steps_per_s()
+    normalised = sigma_wall_s * pendulum
+    verdict = "yes" if normalised <= SIGMA_NORMALISED_TARGET else "NO"
+    print(
+        f"sigma wall x Pendulum-v1 steps/s (same run, {pendulum:,.0f}): {normalised:,.0f} "
+        f"(target <= {SIGMA_NORMALISED_TARGET:,}: {verdict})\n"
+    )
+    results["sigma_wall_x_pendulum_steps_per_s"] = normalised
     print(
         f"{'Baum-Welch, T=' + str(symbols.size) + ', 8 x ' + str(fitted.n_symbols):<38}"
         f"{'ms/iter':>9}{'ratio':>9}{'log-likelihood after ' + str(EM_ITERATIONS):>28}"
