@@ -44,6 +44,7 @@ SIGMA_NORMALISED_TARGET = 25_000
 """sigma of the 20,000-sample pair in seconds x Pendulum-v1 steps/s of the same run: a machine-independent
 bound on the wall time (about 0.25 s at 100,000 Pendulum steps/s)."""
 
+
 def median_time(function: Callable[[], object], repeats: int) -> tuple[float, float, object]:
     """Median wall time and median process CPU time (s) of ``repeats`` calls, and the last result.
 
