@@ -186,6 +186,20 @@ def test_the_pace_meter_leaves_pauses_out_and_keeps_the_slowest_second() -> None
     assert PaceMeter(0.02).summary() is None
 
 
+def test_the_slowest_pace_is_never_faster_than_the_mean() -> None:
+    """Full blocks at real time and a slow unfinished last block: the run's mean is below every
+    full block, and the minimum must not claim the run was faster than it was."""
+    now = [0.0]
+    meter = PaceMeter(0.02, window_steps=50, clock=lambda: now[0])
+    meter.tick()
+    for interval in [0.02] * 50 + [0.2] * 10:
+        now[0] += interval
+        meter.tick()
+    summary = meter.summary()
+    assert summary["real_time_factor_mean"] == pytest.approx(60 * 0.02 / (50 * 0.02 + 10 * 0.2))
+    assert summary["real_time_factor_min"] == summary["real_time_factor_mean"] < 1.0
+
+
 def _parse(argv: list[str]) -> argparse.Namespace:
     return build_parser().parse_args(argv)
 

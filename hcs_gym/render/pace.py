@@ -81,14 +81,14 @@ class PaceMeter:
     def summary(self) -> dict[str, float] | None:
         """The run's pace for its metadata, or None when no step interval was measured:
         ``real_time_factor_mean`` (all measured steps), ``real_time_factor_min`` (the slowest block of
-        ``window_steps`` steps; the mean when the run is shorter), ``fps_mean`` and ``fps_target``
-        (1 / step_s)."""
+        ``window_steps`` steps, or the whole run when that is slower: a slow unfinished last block
+        can pull the mean below every full block), ``fps_mean`` and ``fps_target`` (1 / step_s)."""
         if self._steps == 0:
             return None
         mean = self._steps * self.step_s / self._wall_s
         return {
             "real_time_factor_mean": mean,
-            "real_time_factor_min": min(self._block_factors, default=mean),
+            "real_time_factor_min": min([*self._block_factors, mean]),
             "fps_mean": self._steps / self._wall_s,
             "fps_target": 1.0 / self.step_s,
         }
