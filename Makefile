@@ -1,4 +1,5 @@
 # The two commands a newcomer needs: `make demo` and `make test`. Each creates .venv on first use.
+# pytest runs with --dist loadgroup (pyproject.toml): the Ray tests share one worker and one local Ray instance.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -13,7 +14,7 @@ export PYGAME_HIDE_SUPPORT_PROMPT := 1
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev,ray]'
 	touch $(STAMP)
 
 demo: $(STAMP)

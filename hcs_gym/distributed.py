@@ -143,9 +143,10 @@ def ray_session(
     address: str | None = None, num_cpus: int | None = None, temp_dir: Path | None = None
 ) -> Iterator[None]:
     """Ray, initialised for the block (module docstring): ``address`` None starts a local instance
-    with ``num_cpus`` (default all cores), no dashboard, a small object store and its files under
-    ``temp_dir``, its workers importing from this process's ``sys.path``; an address joins that cluster (checked to answer first: ValueError naming it).
-    A session already initialised in this process is reused and not shut down."""
+    with ``num_cpus`` (default all cores), no dashboard, a small object store, its files under
+    ``temp_dir`` and its workers importing from this process's ``sys.path``; an address joins that
+    cluster (checked to answer first: ValueError naming it). A session already initialised in this
+    process is reused and not shut down."""
     ray = _ray()
     if num_cpus is not None and (isinstance(num_cpus, bool) or not isinstance(num_cpus, int) or num_cpus < 1):
         raise ValueError(f"num_cpus must be a whole number >= 1, got {num_cpus!r}")

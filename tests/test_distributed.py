@@ -92,3 +92,36 @@ def test_a_temp_dir_too_long_for_rays_sockets_falls_back_to_the_system_temp_dir(
     long = tmp_path / ("x" * MAX_TEMP_DIR_CHARS)
     with pytest.warns(UserWarning, match="107-byte limit"):
         assert ray_temp_dir(long) == ray_temp_dir(None)
+
+
+@ray_group
+def test_evaluate_and_stability_on_ray_give_the_serial_results(ray_local):
+    from agents.scripted import preset
+    from hcs_gym.evaluation import evaluate, rollout, stability_profile
+    from hcs_gym.road import random_road
+
+    roads = [random_road(11, length_m=250.0), random_road(12, length_m=250.0)]
+    kwargs = {"seeds": (0, 1), "batch_size": 1, "progress": False}
+    serial = evaluate(preset("oliver"), roads, n_jobs=1, **kwargs)
+    assert evaluate(preset("oliver"), roads, backend="ray", **kwargs).equals(serial)
+    ray_runs = rollout(preset("oliver"), roads[:1], backend="ray", progress=False)
+    assert (ray_runs[0].commands == rollout(preset("oliver"), roads[:1], progress=False)[0].commands).all()
+    grid = {"radii_m": [40.0], "speeds_mps": [10.0, 20.0], "lead_in_m": 20.0, "lead_out_m": 20.0}
+    profile = stability_profile(preset("stan"), backend="ray", progress=False, **grid)
+    assert profile.table.equals(stability_profile(preset("stan"), progress=False, **grid).table)
+
+
+class _Crashes:
+    """A policy whose every batch kills its worker."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        os._exit(1)
+
+
+@ray_group
+def test_a_batch_that_keeps_killing_its_worker_is_an_error_naming_it(ray_local):
+    from hcs_gym.evaluation import evaluate
+    from hcs_gym.road import random_road
+
+    with pytest.raises(RuntimeError, match=r"evaluate: batch 0 of 1 failed on Ray after 2 attempts"):
+        evaluate(_Crashes(), random_road(11, length_m=250.0), batched=True, backend="ray", progress=False)

@@ -1,11 +1,15 @@
-"""Episodes in batches, batches across joblib workers: the machinery behind evaluate and stability.
+"""Episodes in batches, batches across joblib workers or Ray tasks: the machinery of evaluate and stability.
 
 Episodes are cut into batches that depend only on the episodes and ``batch_size`` - grouped by seed
 in the order given - never on ``n_jobs``, so the same call gives the same results serially, on
 two loky workers or on a cluster (even for a policy whose batched output depends on the batch, such
 as a torch network). Batches run through ``joblib.Parallel``: ``backend=None`` uses joblib's active
 backend (loky unless inside ``with joblib.parallel_config(backend=...)``), a name overrides it, and
-one batch or one job runs in this process without pickling anything.
+one batch or one job runs in this process without pickling anything. ``backend="ray"`` instead runs
+every batch as a task of :func:`hcs_gym.distributed.run_tasks` - one CPU and one thread each, retried
+once if its worker dies, in the open Ray session (a local instance or a cluster,
+:func:`hcs_gym.distributed.ray_session`) or a local instance started for the call; ``n_jobs`` is then
+unused (the session's CPUs decide).
 
 The policy comes as an object (pickled to each worker with cloudpickle, as loky does) or as a
 zero-argument ``policy_factory`` called once per batch inside the worker - the way to ship a policy
@@ -108,10 +112,12 @@ def run_jobs(
     progress: bool,
     desc: str,
 ) -> list[Any]:
-    """The concatenated results of ``jobs`` (in order), through joblib (module docstring)."""
+    """The concatenated results of ``jobs`` (in order), through joblib or Ray (module docstring)."""
     import joblib
     from tqdm.auto import tqdm
 
+    if backend == "ray":
+        return _run_on_ray(jobs, progress, desc)
     with _backend(backend):
         workers = min(joblib.effective_n_jobs(n_jobs), len(jobs))
         results: Iterator[list[Any]]
@@ -125,6 +131,22 @@ def run_jobs(
         return [item for batch in bar for item in batch]
 
 
+def _run_on_ray(jobs: Sequence[BatchJob], progress: bool, desc: str) -> list[Any]:
+    """Every batch as a task of :func:`hcs_gym.distributed.run_tasks` (the open Ray session, or a local
+    instance for the call); a batch that still fails after its retry is a RuntimeError naming it."""
+    from hcs_gym.distributed import run_tasks
+
+    _check_picklable(jobs[0].source)
+    outcomes = run_tasks(run_job, jobs, progress=progress, desc=desc)
+    for k, outcome in enumerate(outcomes):
+        if not outcome.ok:
+            raise RuntimeError(
+                f"{desc}: batch {k} of {len(jobs)} failed on Ray after {outcome.attempts} attempts: "
+                f"{outcome.error}"
+            )
+    return [item for outcome in outcomes for item in outcome.value]
+
+
 def _backend(backend: str | None) -> contextlib.AbstractContextManager[Any]:
     """joblib's ``parallel_config(backend=...)``, or nothing for None (keep the active backend)."""
     import joblib
@@ -135,8 +157,8 @@ def _backend(backend: str | None) -> contextlib.AbstractContextManager[Any]:
         return joblib.parallel_config(backend=backend)
     except ValueError as error:
         raise ValueError(
-            f"backend: {error}. Ray and Dask register their joblib backends first: "
-            "ray.util.joblib.register_ray(), or connect a dask.distributed.Client"
+            f"backend: {error}. 'ray' is built in; other joblib backends register first (Dask: "
+            "connect a dask.distributed.Client)"
         ) from None
 
 

@@ -4,15 +4,17 @@ One episode per (seed, road): every road in ``roads`` is driven once per seed in
 starting on the road's median at ``speed_mps`` (default: the env's 20 m/s). Episodes run in batches
 of ``batch_size`` cars through the natively batched vector env (a policy that only takes single
 observations is detected and driven one car at a time), batches across ``n_jobs`` joblib workers
-(:mod:`hcs_gym.evaluation.parallel`). Results do not depend on ``n_jobs`` or the backend.
+(:mod:`hcs_gym.evaluation.parallel`) or as Ray tasks (``backend="ray"``). Results do not depend on
+``n_jobs`` or the backend.
 
-Running on a cluster takes one line around the call, with joblib's Ray or Dask backend registered::
+Running on a Ray cluster takes one line around the call (docs/distributed.md)::
 
-    with joblib.parallel_config(backend="ray"):   # after ray.util.joblib.register_ray()
-        table = evaluate(policy, roads, n_jobs=-1)
+    with ray_session("auto"):                     # hcs_gym.distributed; a local instance without address
+        table = evaluate(policy, roads, backend="ray")
 
-(``backend="dask"`` with a ``dask.distributed.Client`` connected). Policies travel to the workers by
-pickle - or pass ``policy_factory``, a zero-argument function that builds the policy in the worker.
+(``backend="dask"`` with a ``dask.distributed.Client`` connected, through joblib). Policies travel to
+the workers by pickle - or pass ``policy_factory``, a zero-argument function that builds the policy in
+the worker.
 
 An unstable policy is an evaluation result, never an exception out of ``evaluate``: leaving the road
 (``off_road``), spinning (``spin_out``), running out of time (``time_limit``) or returning NaN/inf
@@ -134,7 +136,8 @@ def evaluate(
     n_jobs, backend
         joblib's: ``n_jobs=None`` is 1 unless a ``joblib.parallel_config`` says otherwise, -1 all
         cores; ``backend=None`` is joblib's active backend (loky by default), or a backend name
-        ("loky", "threading", "ray", "dask" once registered).
+        ("loky", "threading", "dask" once registered); "ray": every batch a Ray task
+        (:func:`hcs_gym.distributed.run_tasks`, ``n_jobs`` unused).
     batch_size
         Cars driven side by side in one vector env (results do not depend on it for policies whose
         commands for one car do not depend on the others in the batch).

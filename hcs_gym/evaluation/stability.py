@@ -10,9 +10,9 @@ and a right arc of radius R sweeping ``turn_angle_rad`` each (default 90 degrees
 The policy controls its speed after the start, as in the article, so a driver that brakes for the
 bend in time succeeds: the map measures the whole strategy, not cornering at a fixed speed.
 
-The episodes run like :func:`hcs_gym.evaluation.evaluate`'s (batched, parallel through joblib with
-the same ``n_jobs`` / ``backend`` / ``policy_factory`` arguments; on a cluster
-``with joblib.parallel_config(backend="ray"): stability_profile(...)``), with several ``seeds`` the
+The episodes run like :func:`hcs_gym.evaluation.evaluate`'s (batched, parallel through joblib or Ray
+with the same ``n_jobs`` / ``backend`` / ``policy_factory`` arguments; on a Ray cluster
+``with ray_session("auto"): stability_profile(..., backend="ray")``), with several ``seeds`` the
 map holds success rates. :meth:`StabilityProfile.plot` draws the Fig. 9-style heatmap - radius on
 the x axis, start speed on the y axis, green where the s-curve is completed - with each cell's
 dominant end reason written in it.
