@@ -4,7 +4,8 @@
 (``"auto"``, ``"host:6379"``, ``"ray://host:10001"``); a session already open in this process is
 reused and left open. :func:`run_tasks` runs ``fn(item)`` for every item as a Ray task of one CPU
 and returns one :class:`TaskOutcome` per item, in item order, calling ``on_result`` as each arrives
-(so a caller writes results as they come and an interrupted run keeps them).
+(so a caller writes results as they come and an interrupted run keeps them); :func:`map_tasks` is
+the same for callers that need every value (a RuntimeError naming the first failed item).
 
 Each task runs pinned to ONE thread: ``OMP/MKL/OPENBLAS/NUMBA_NUM_THREADS=1`` in the worker's
 environment (Ray's ``runtime_env``, set before the worker imports numpy, numba or torch), BLAS
@@ -142,7 +143,7 @@ def _driver_path() -> str:
 def ray_session(
     address: str | None = None, num_cpus: int | None = None, temp_dir: Path | None = None
 ) -> Iterator[None]:
-    """Ray, initialised for the block (module docstring): ``address`` None starts a local instance
+    """Ray, initialised for the block (module docstring): ``address`` None or "local" starts a local instance
     with ``num_cpus`` (default all cores), no dashboard, a small object store, its files under
     ``temp_dir`` and its workers importing from this process's ``sys.path``; an address joins that
     cluster (checked to answer first: ValueError naming it). A session already initialised in this
@@ -150,6 +151,8 @@ def ray_session(
     ray = _ray()
     if num_cpus is not None and (isinstance(num_cpus, bool) or not isinstance(num_cpus, int) or num_cpus < 1):
         raise ValueError(f"num_cpus must be a whole number >= 1, got {num_cpus!r}")
+    if address == "local":
+        address = None
     if address is not None:
         if not isinstance(address, str) or not address.strip():
             raise ValueError(
@@ -275,3 +278,19 @@ def _run(
         for ref in pending:
             ray.cancel(ref, force=True)
     return [outcome for outcome in outcomes if outcome is not None]
+
+
+def map_tasks(
+    fn: Callable[[Any], Any], items: Sequence[Any], *, progress: bool = False, desc: str = ""
+) -> list[Any]:
+    """The values of :func:`run_tasks` (one retry each), in item order; RuntimeError naming the first
+    item that still failed - after every other task has finished."""
+    outcomes = run_tasks(fn, items, progress=progress, desc=desc)
+    failed = [k for k, outcome in enumerate(outcomes) if not outcome.ok]
+    if failed:
+        k = failed[0]
+        raise RuntimeError(
+            f"{desc or 'tasks'}: {len(failed)} of {len(items)} failed on Ray; item {k} after "
+            f"{outcomes[k].attempts} attempts: {outcomes[k].error}"
+        )
+    return [outcome.value for outcome in outcomes]

@@ -16,6 +16,7 @@ from agents.commands._options import (
     TIMESTEPS,
     add_out_argument,
     add_quiet_argument,
+    add_ray_address_argument,
     add_road_arguments,
     listing,
 )
@@ -95,6 +96,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="where <preset>-train/test-v0 live (default: the shipped recordings/)",
     )
     parser.add_argument("--retrain", action="store_true", help="train again even if the cache holds models")
+    add_ray_address_argument(parser, "every job in this process")
     add_quiet_argument(parser)
 
 
@@ -125,6 +127,8 @@ def command_line(args: argparse.Namespace) -> str:
         words.append("--retrain")
     if args.trust_pickle:
         words.append("--trust-pickle")
+    if args.ray_address is not None:
+        words += ["--ray-address", args.ray_address]
     return shlex.join(words)
 
 
@@ -153,6 +157,7 @@ def run(args: argparse.Namespace) -> int:
             trust_pickle=args.trust_pickle,
             progress=not args.quiet,
             command=command_line(args),
+            ray_address=args.ray_address,
         )
     except KeyboardInterrupt:
         print("interrupted (models trained so far are cached under the output directory)", file=sys.stderr)

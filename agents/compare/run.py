@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.compare.budget import Budget, budget_named
+from agents.compare.jobs import runner
 from agents.compare.recipes import check_preset
 from agents.compare.report import Verdict, comparison_table, display_columns, save_report, thesis_verdicts
 from agents.compare.scoring import (
@@ -96,6 +97,7 @@ def compare(
     trust_pickle: bool = False,
     progress: bool = True,
     command: str = "agents.compare.compare(...)",
+    ray_address: str | None = None,
 ) -> ComparisonResult:
     """Train (or load) and score every policy; write the report under ``out_dir``.
 
@@ -120,6 +122,10 @@ def compare(
     trust_pickle : also load given SB3 zips, which unpickle (run code) on load (trusted files only).
     retrain : train again even when the cache under ``out_dir`` holds a model.
     command : how the run was started, written into ``compare.md``.
+    ray_address : None: every job in this process; else the HCS and BC trainings and every policy's
+        criteria, stability map and similarity rollouts run as Ray tasks (:mod:`agents.compare.jobs`) -
+        ``"local"``: a local instance (its files under ``out_dir/ray``), ``"auto"`` or ``"host:6379"``:
+        that cluster. The results are the same.
     """
     presets = [check_preset(p) for p in _distinct(presets, "presets")]
     if not presets:
@@ -164,24 +170,26 @@ def compare(
 
     out = Path(out_dir)
     cache = ModelCache(out, plan.name)
-    entries = [
-        *scripted_entries(presets, seeds),
-        *imitation_entries(presets, seeds, plan, cache, given, retrain, progress),
-        *rl_entries(algos, seeds, plan, cache, given_rl, retrain, progress),
-    ]
     env_kwargs = dict(plan.env_kwargs)
-    criteria = criteria_tables(entries, comparison_roads(n_roads, road_seed, length), env_kwargs, progress)
     stability_dir = out / "stability"
-    profiles = stability_profiles(
-        entries, plan.stability_radii_m, plan.stability_speeds_mps, env_kwargs, stability_dir, progress
-    )
-    similarity = similarity_scores(
-        entries,
-        {h: references[h] for h in humans},
-        {h: held_out[h] for h in humans},
-        env_kwargs,
-        progress,
-    )
+    with runner(ray_address, progress, temp_dir=out) as run:
+        entries = [
+            *scripted_entries(presets, seeds),
+            *imitation_entries(presets, seeds, plan, cache, given, retrain, progress, run),
+            *rl_entries(algos, seeds, plan, cache, given_rl, retrain, progress),
+        ]
+        roads = comparison_roads(n_roads, road_seed, length)
+        criteria = criteria_tables(entries, roads, env_kwargs, progress, run)
+        grid = (plan.stability_radii_m, plan.stability_speeds_mps)
+        profiles = stability_profiles(entries, *grid, env_kwargs, stability_dir, progress, run)
+        similarity = similarity_scores(
+            entries,
+            {h: references[h] for h in humans},
+            {h: held_out[h] for h in humans},
+            env_kwargs,
+            progress,
+            run,
+        )
     table = comparison_table(entries, criteria, similarity, profiles)
     verdicts = thesis_verdicts(table, presets, similarity.ceiling)
     sigma_roads = sorted({str(run.road) for runs in held_out.values() for run in runs})

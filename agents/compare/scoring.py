@@ -26,6 +26,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -33,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.compare.jobs import Runner, in_process
 from agents.compare.training import Entry
 from hcs_gym.evaluation import EvaluationTable, StabilityProfile, evaluate, stability_profile
 from hcs_gym.similarity import SimilarityMatrix
@@ -70,14 +72,16 @@ def criteria_tables(
     roads: Sequence[Mapping[str, Any]],
     env_kwargs: Mapping[str, Any],
     progress: bool,
+    run: Runner | None = None,
 ) -> dict[str, EvaluationTable]:
-    """label -> the per-episode skill criteria of that policy on ``roads``."""
-    from tqdm.auto import tqdm
-
-    return {
-        entry.label: evaluate(entry.policy, list(roads), seeds=(0,), env_kwargs=env_kwargs, progress=False)
-        for entry in tqdm(entries, desc="criteria", unit="policy", disable=not progress)
-    }
+    """label -> the per-episode skill criteria of that policy on ``roads`` (one job per policy through
+    ``run``, :mod:`agents.compare.jobs`; default in this process)."""
+    run = run or in_process(progress)
+    job = functools.partial(
+        evaluate, roads=list(roads), seeds=(0,), env_kwargs=dict(env_kwargs), progress=False
+    )
+    tables = run(job, [entry.policy for entry in entries], "criteria")
+    return {entry.label: table for entry, table in zip(entries, tables, strict=True)}
 
 
 def summary_criteria(table: EvaluationTable) -> dict[str, float]:
@@ -95,22 +99,23 @@ def stability_profiles(
     env_kwargs: Mapping[str, Any],
     png_dir: Path | None,
     progress: bool,
+    run: Runner | None = None,
 ) -> dict[str, StabilityProfile]:
-    """label -> the policy's s-curve success map (PNG ``<png_dir>/<label>.png`` when given)."""
-    from tqdm.auto import tqdm
-
-    profiles = {}
-    for entry in tqdm(entries, desc="stability", unit="policy", disable=not progress):
-        png = None if png_dir is None else png_dir / f"{file_stem(entry.label)}.png"
-        profiles[entry.label] = stability_profile(
-            entry.policy,
-            radii_m,
-            speeds_mps,
-            env_kwargs=env_kwargs,
-            png_path=png,
-            title=entry.name,
-            progress=False,
-        )
+    """label -> the policy's s-curve success map (one job per policy through ``run``; the PNG
+    ``<png_dir>/<label>.png`` drawn here when given)."""
+    run = run or in_process(progress)
+    job = functools.partial(
+        stability_profile,
+        radii_m=list(radii_m),
+        speeds_mps=list(speeds_mps),
+        env_kwargs=dict(env_kwargs),
+        progress=False,
+    )
+    maps = run(job, [entry.policy for entry in entries], "stability")
+    profiles = {entry.label: profile for entry, profile in zip(entries, maps, strict=True)}
+    if png_dir is not None:
+        for entry in entries:
+            profiles[entry.label].plot(png_dir / f"{file_stem(entry.label)}.png", entry.name)
     return profiles
 
 
@@ -148,26 +153,34 @@ def similarity_drives(
     ]
 
 
+def _roll_out(job: tuple[Any, list[Drive], str, str]) -> list[Run]:
+    policy, drives, driver, label = job
+    return roll_out(policy, drives, driver, label, False)
+
+
 def similarity_scores(
     entries: Sequence[Entry],
     references: Mapping[str, Sequence[Run]],
     held_out: Mapping[str, Sequence[Run]],
     env_kwargs: Mapping[str, Any],
     progress: bool,
+    run: Runner | None = None,
 ) -> SimilarityScores:
-    """Roll every policy out where the study rolls out models and score it against every human (module
-    docstring)."""
+    """Roll every policy out where the study rolls out models (one job per policy through ``run``) and
+    score it against every human (module docstring)."""
     similarity = study_similarity()
-    rollouts = {
-        entry.label: roll_out(
+    run = run or in_process(progress)
+    jobs = [
+        (
             entry.policy,
             similarity_drives(entry, references, held_out, env_kwargs),
             entry.driver or entry.kind,
             entry.label,
-            progress,
         )
         for entry in entries
-    }
+    ]
+    runs = run(_roll_out, jobs, "similarity rollouts")
+    rollouts = {entry.label: policy_runs for entry, policy_runs in zip(entries, runs, strict=True)}
     groups, recorded = study_groups(references, held_out)
     policy_groups = {
         label: [run for run in runs if scorable(run, similarity)] for label, runs in rollouts.items()

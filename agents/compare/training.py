@@ -16,10 +16,14 @@ instead of training if it has the settings the recipe and budget ask for now (HC
 network, deadband; BC: representation and parameters; RL: ``train_rl``'s settings), else trains it
 again - a change of the training data alone is not detected (``retrain``).
 Models given by the caller replace training for their driver (HCS, BC) or algorithm (RL).
+The HCS and BC models train as independent jobs (:mod:`agents.compare.jobs`: here, or as Ray tasks
+that cache the models they train - so on a cluster ``<out>`` must be on a file system every node
+sees); the RL baselines train one after the other in this process (each runs its own vector envs).
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -30,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.compare.budget import Budget
+from agents.compare.jobs import Runner, in_process
 from agents.compare.recipes import check_preset, demonstrations, preset_agent, shipped_demonstrations
 from agents.imitation.bc import BCAgent
 from agents.imitation.hcs import HCSAgent
@@ -299,6 +304,16 @@ def rl_entry(algo: str, seed: int, budget: Budget, cache: ModelCache, retrain: b
     return _rl_entry(algo, result.policy, "trained", seed)
 
 
+def _hcs_job(job: tuple[str, int], budget: Budget, cache: ModelCache, retrain: bool, progress: bool) -> Entry:
+    return hcs_entry(*job, budget, cache, retrain, progress)
+
+
+def _bc_job(
+    job: tuple[str, int, Any], budget: Budget, cache: ModelCache, retrain: bool, progress: bool
+) -> Entry:
+    return bc_entry(*job, budget, cache, retrain, progress)
+
+
 def imitation_entries(
     presets: Sequence[str],
     seeds: Sequence[int],
@@ -307,22 +322,30 @@ def imitation_entries(
     given: Mapping[str, Mapping[str, list[Entry]]],
     retrain: bool = False,
     progress: bool = True,
+    run: Runner | None = None,
 ) -> list[Entry]:
     """Per preset its HCS models then its BC models: the given ones (``given[kind][driver]``), else one
     per seed, trained or cached. A BC model is sized after the HCS model of its seed (else the
-    driver's first)."""
-    entries: list[Entry] = []
+    driver's first). The HCS models of every driver and seed are one batch of independent jobs
+    through ``run`` (:mod:`agents.compare.jobs`; default in this process), the BC models a second;
+    the training data are recorded before, here, once per driver."""
+    run = run or in_process(False)
+    given_hcs, given_bc = given.get("hcs", {}), given.get("bc", {})
     for driver in presets:
-        hcs = list(given.get("hcs", {}).get(driver, [])) or [
-            hcs_entry(driver, seed, budget, cache, retrain, progress) for seed in seeds
-        ]
-        by_seed = {entry.seed: entry.policy for entry in hcs}
-        bc = list(given.get("bc", {}).get(driver, [])) or [
-            bc_entry(driver, seed, by_seed.get(seed, hcs[0].policy), budget, cache, retrain, progress)
-            for seed in seeds
-        ]
-        entries += hcs + bc
-    return entries
+        if not (given_hcs.get(driver) and given_bc.get(driver)):
+            training_data(driver, budget, cache, progress)
+    settings = {"budget": budget, "cache": cache, "retrain": retrain, "progress": progress}
+    jobs = [(driver, seed) for driver in presets if not given_hcs.get(driver) for seed in seeds]
+    trained = iter(run(functools.partial(_hcs_job, **settings), jobs, "HCS models"))
+    hcs = {driver: list(given_hcs.get(driver, [])) or [next(trained) for _ in seeds] for driver in presets}
+    bc_jobs = []
+    for driver in presets:
+        by_seed = {entry.seed: entry.policy for entry in hcs[driver]}
+        if not given_bc.get(driver):
+            bc_jobs += [(driver, seed, by_seed.get(seed, hcs[driver][0].policy)) for seed in seeds]
+    trained = iter(run(functools.partial(_bc_job, **settings), bc_jobs, "BC models"))
+    bc = {driver: list(given_bc.get(driver, [])) or [next(trained) for _ in seeds] for driver in presets}
+    return [entry for driver in presets for entry in hcs[driver] + bc[driver]]
 
 
 def rl_entries(

@@ -132,19 +132,12 @@ def run_jobs(
 
 
 def _run_on_ray(jobs: Sequence[BatchJob], progress: bool, desc: str) -> list[Any]:
-    """Every batch as a task of :func:`hcs_gym.distributed.run_tasks` (the open Ray session, or a local
+    """Every batch as a task of :func:`hcs_gym.distributed.map_tasks` (the open Ray session, or a local
     instance for the call); a batch that still fails after its retry is a RuntimeError naming it."""
-    from hcs_gym.distributed import run_tasks
+    from hcs_gym.distributed import map_tasks
 
     _check_picklable(jobs[0].source)
-    outcomes = run_tasks(run_job, jobs, progress=progress, desc=desc)
-    for k, outcome in enumerate(outcomes):
-        if not outcome.ok:
-            raise RuntimeError(
-                f"{desc}: batch {k} of {len(jobs)} failed on Ray after {outcome.attempts} attempts: "
-                f"{outcome.error}"
-            )
-    return [item for outcome in outcomes for item in outcome.value]
+    return [item for batch in map_tasks(run_job, jobs, progress=progress, desc=desc) for item in batch]
 
 
 def _backend(backend: str | None) -> contextlib.AbstractContextManager[Any]:
