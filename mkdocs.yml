@@ -37,6 +37,7 @@ nav:
       - Similarity: similarity.md
       - The HCS agent and evaluation: hcs-agent.md
       - Baselines and comparison: baselines.md
+      - Distributed runs (Ray): distributed.md
       - Model yourself: model-yourself.md
   - Reproducing the article: reproducing.md
   - Benchmarks: benchmarks.md
