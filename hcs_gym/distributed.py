@@ -18,8 +18,9 @@ A task whose worker dies (the process exits or is killed) or whose ``fn`` raises
 
 Ray's temporary files (sockets, logs, spilled objects) go under ``temp_dir``, or the system temp
 dir. Ray's unix sockets live at ``<temp dir>/session_<date>_<pid>/sockets/...`` and a socket path may
-hold at most 107 bytes, so a ``temp_dir`` longer than :data:`MAX_TEMP_DIR_CHARS` is replaced by
-``<system temp dir>/hcs-ray`` (with a warning).
+hold at most 107 bytes, so a ``temp_dir/ray`` longer than that leaves room for (43 characters, up to
+47 for a shorter process id: :data:`MAX_TEMP_DIR_CHARS`) is replaced by ``<system temp dir>/hcs-ray``
+(with a warning).
 """
 
 from __future__ import annotations
@@ -44,9 +45,13 @@ PIN_ENV = {
 """The environment of every task's worker: one thread for OpenMP, MKL, OpenBLAS and numba."""
 OBJECT_STORE_BYTES = 128 * 2**20
 """The object store of a local instance, bytes: tasks here pass small items and results."""
-MAX_TEMP_DIR_CHARS = 107 - len("/session_2026-01-01_00-00-00_000000_4194304/sockets/plasma_store")
-"""Longest temp dir Ray's socket paths leave room for (107 bytes minus the longest session and socket
-names): 43 characters."""
+SOCKET_PATH_BYTES = 107
+"""Longest unix socket path (``sun_path`` holds 108 bytes with the terminating NUL)."""
+MAX_TEMP_DIR_CHARS = SOCKET_PATH_BYTES - len(
+    "/session_2026-01-01_00-00-00_000000_4194304/sockets/plasma_store"
+)
+"""Longest temp dir that leaves room for Ray's longest socket path whatever the process id (Linux's
+largest, 7 digits): 43 characters; :func:`ray_temp_dir` allows what this process's own id leaves."""
 CONNECT_TIMEOUT_S = 3.0
 """How long joining a cluster waits for its address to answer before the error, s."""
 
@@ -78,15 +83,17 @@ def _ray() -> Any:
 
 def ray_temp_dir(temp_dir: Path | None) -> Path:
     """Where a local instance keeps its files: ``temp_dir/ray``, else ``<system temp>/hcs-ray``; a
-    path too long for Ray's sockets (:data:`MAX_TEMP_DIR_CHARS`) falls back to the latter."""
+    path too long for Ray's sockets (:data:`MAX_TEMP_DIR_CHARS`, plus the digits this process's id
+    leaves free) falls back to the latter."""
     fallback = Path(tempfile.gettempdir()) / "hcs-ray"
     if temp_dir is None:
         return fallback
     wanted = Path(temp_dir).resolve() / "ray"
-    if len(str(wanted)) > MAX_TEMP_DIR_CHARS:
+    room = MAX_TEMP_DIR_CHARS + len("4194304") - len(str(os.getpid()))  # the session dir names this pid
+    if len(str(wanted)) > room:
         warnings.warn(
-            f"Ray's temp dir {wanted} is longer than {MAX_TEMP_DIR_CHARS} characters (its socket paths "
-            f"would pass the 107-byte limit); using {fallback}",
+            f"Ray's temp dir {wanted} is longer than {room} characters (its socket paths would pass the "
+            f"{SOCKET_PATH_BYTES}-byte limit); using {fallback}",
             stacklevel=3,
         )
         return fallback

@@ -138,8 +138,10 @@ def test_bad_arguments_are_refused_before_any_task():
 def test_a_temp_dir_too_long_for_rays_sockets_falls_back_to_the_system_temp_dir(tmp_path):
     short = Path("/tmp/r")
     assert ray_temp_dir(short) == short / "ray"
+    fits = Path("/" + "x" * (MAX_TEMP_DIR_CHARS - len("/ray") - 1))  # 43 characters with /ray
+    assert ray_temp_dir(fits) == fits / "ray"
     assert ray_temp_dir(None).name == "hcs-ray"
-    long = tmp_path / ("x" * MAX_TEMP_DIR_CHARS)
+    long = tmp_path / ("x" * (MAX_TEMP_DIR_CHARS + 4))
     with pytest.warns(UserWarning, match="107-byte limit"):
         assert ray_temp_dir(long) == ray_temp_dir(None)
 
