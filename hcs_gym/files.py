@@ -76,15 +76,16 @@ def write_model_file(
 def read_model_file(
     path: str | os.PathLike[str],
     format_name: str,
-    format_version: int,
+    format_version: int | tuple[int, ...],
     error: type[ValueError] = ModelFileError,
     what: str = "model",
     required: Iterable[str] = (),
 ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """(header, arrays) of a file written by :func:`write_model_file` with this format name and
-    version and holding every ``required`` array; otherwise ``error`` naming the file (``what``
-    names the kind of file in messages)."""
+    version (or one of these versions, the newest last) and holding every ``required`` array;
+    otherwise ``error`` naming the file (``what`` names the kind of file in messages)."""
     path = Path(path)
+    versions = (format_version,) if isinstance(format_version, int) else tuple(format_version)
     if not path.is_file():
         raise error(f"{path}: no such {what} file")
     try:
@@ -115,10 +116,11 @@ def read_model_file(
         raise error(f"{path}: not a {what} file (its header is a JSON {kind}, not an object)")
     if header.get("format") != format_name:
         raise error(f"{path}: not a {what} file (format {header.get('format')!r}, expected {format_name!r})")
-    if header.get("format_version") != format_version:
+    if header.get("format_version") not in versions:
+        older = f" (and older {', '.join(str(v) for v in versions[:-1])})" if len(versions) > 1 else ""
         raise error(
             f"{path}: {what} format version {header.get('format_version')!r}, but this version of hcs-gym "
-            f"reads format version {format_version}"
+            f"reads format version {versions[-1]}{older}"
         )
     missing = [name for name in required if name not in arrays]
     if missing:

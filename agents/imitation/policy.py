@@ -40,6 +40,10 @@ COMMAND_HIGH = np.array([STEER_LIMIT_RAD, FORCE_MAX_N])
 
 Decide = Callable[[np.ndarray], np.ndarray]
 """A model: input vectors (m, n_inputs) -> commands (m, 2) [delta_rad, P_f_N] in physical units."""
+Revise = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+"""An output model: (input vectors (m, n_inputs), the model's commands (m, 2), each car's previous
+decision (m, 2), each car's output memory (m,)) -> the commands decided (m, 2) [delta_rad, P_f_N]
+and the new memory (m,)."""
 
 
 @dataclass(frozen=True)
@@ -48,11 +52,13 @@ class DecisionState:
 
     ``history``: the representation's :class:`~hcs_gym.representation.HistoryBuffer` (its ``steps``
     count this episode's observations); ``decisions`` (n_cars, n_slots, 2) float64: the last
-    ``n_slots`` decided commands, decision j (made at step j tau) in slot ``j % n_slots``.
+    ``n_slots`` decided commands, decision j (made at step j tau) in slot ``j % n_slots``;
+    ``memory`` (n_cars,) float64: the output model's per-car memory (0 at an episode's start).
     """
 
     history: HistoryBuffer
     decisions: np.ndarray
+    memory: np.ndarray
 
     @property
     def n_cars(self) -> int:
@@ -72,7 +78,9 @@ class DecisionSchedule:
 
     def initial_state(self, n_cars: int) -> DecisionState:
         """Fresh memory for ``n_cars`` cars (each starts an episode at its next observation)."""
-        return DecisionState(self.representation.new_buffer(n_cars), np.zeros((n_cars, self.n_slots, 2)))
+        return DecisionState(
+            self.representation.new_buffer(n_cars), np.zeros((n_cars, self.n_slots, 2)), np.zeros(n_cars)
+        )
 
     def predict(
         self,
@@ -80,10 +88,13 @@ class DecisionSchedule:
         observation: np.ndarray,
         state: DecisionState | None = None,
         episode_start: np.ndarray | None = None,
+        revise: Revise | None = None,
     ) -> tuple[np.ndarray, DecisionState]:
         """SB3-style step: observation (35,) -> command (2,) or (n, 35) -> (n, 2) float32, new state.
 
-        ``decide`` is called once per step on the input vectors of the cars that decide now.
+        ``decide`` is called once per step on the input vectors of the cars that decide now;
+        ``revise`` (if given) then turns its commands into the decisions, knowing each car's previous
+        decision (the observation's previous command before the first one).
         ``state`` None starts every car's episode; ``episode_start`` (n,) restarts the cars marked
         True. ValueError for an observation of another shape, NaN/inf values, or a state of another
         number of cars.
@@ -108,10 +119,20 @@ class DecisionSchedule:
         history = rep.push(state.history, batch, episode_start)
         decisions = state.decisions.copy()
         step = history.steps - 1  # this observation's step in each car's episode
+        memory = np.where(step == 0, 0.0, state.memory)
         deciding = np.flatnonzero(step % rep.tau == 0)
         if deciding.size:
             features = rep.online_features(history, batch)[deciding]
-            decided = np.clip(np.asarray(decide(features), dtype=np.float64), COMMAND_LOW, COMMAND_HIGH)
+            decided = np.asarray(decide(features), dtype=np.float64)
+            if revise is not None:
+                count = step[deciding] // rep.tau
+                previous = np.where(
+                    (count > 0)[:, None],
+                    decisions[deciding, (count - 1) % self.n_slots],
+                    batch[deciding, COMMAND_SLICE].astype(np.float64),
+                )
+                decided, memory[deciding] = revise(features, decided, previous, memory[deciding])
+            decided = np.clip(decided, COMMAND_LOW, COMMAND_HIGH)
             decisions[deciding, (step[deciding] // rep.tau) % self.n_slots] = decided
         source = step - rep.target_offset  # the decision step whose command applies now, if >= 0
         waiting = source < 0
@@ -120,7 +141,7 @@ class DecisionSchedule:
             waiting[:, None], batch[:, COMMAND_SLICE].astype(np.float64), decisions[np.arange(n), slot]
         )
         action = command.astype(np.float32)
-        return (action[0] if single else action), DecisionState(history, decisions)
+        return (action[0] if single else action), DecisionState(history, decisions, memory)
 
 
 def open_loop_rms(decide: Decide, X: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -169,6 +190,15 @@ class RepresentationPolicy:
         """The fitted network; :class:`hcs_gym.checks.NotFittedError` naming the class if not fitted."""
         raise NotImplementedError
 
+    def revise_commands(
+        self, X: np.ndarray, commands: np.ndarray, previous: np.ndarray, memory: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The decisions (m, 2) from the network's commands for inputs X, each car's previous decision
+        and output memory (:data:`Revise`): the network's commands themselves and the memory unchanged,
+        unless a subclass has an output model."""
+        del X, previous
+        return commands, memory
+
     def open_loop_rms_of(self, X: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Per-output e_RMS (rad, N) of the network on samples (X, y), commands clipped as applied."""
         return open_loop_rms(self.predict_commands, X, y)
@@ -198,6 +228,6 @@ class RepresentationPolicy:
         del deterministic
         self._check_fitted()
         action, state = DecisionSchedule(self.representation).predict(
-            self.predict_commands, observation, state, episode_start
+            self.predict_commands, observation, state, episode_start, self.revise_commands
         )
         return hold_small_steering(action, observation, getattr(self, "steer_deadband_rad_", 0.0)), state
