@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from agents.cli import main
+from agents.commands._options import HCS_PEDAL_OUTPUTS
 from agents.imitation.hcs import PEDAL_OUTPUTS, HCSAgent, HCSModelFileError
 from agents.imitation.pedal import LEVEL_GAP_N, PedalModes, band_of, pedal_bands
 from hcs_gym.layout import FORCE_MAX_N, FORCE_MIN_N
@@ -160,3 +162,16 @@ def test_version_2_files_load_continuous_and_damaged_pedal_arrays_are_named(oliv
         path = _rewrite(good, tmp_path / f"{name}.npz", header, **arrays)
         with pytest.raises(HCSModelFileError, match=rf"{name}\.npz: .*{message}"):
             HCSAgent.load(path)
+
+
+def test_train_command_sets_the_pedal_output(oliver_episode, tmp_path, capsys):
+    assert HCS_PEDAL_OUTPUTS == PEDAL_OUTPUTS  # spelled out for the CLI's light --help
+    recordings = shipped_dataset("oliver", "train")
+    args = ["train", "--recordings", str(recordings), "--hidden", "0", "--quiet", "--n-s", "1", "--n-c", "1"]
+    model = tmp_path / "pulses.npz"
+    assert main([*args, "--n-r", "3", "--delay", "5", "--pedal-output", "pulses", "--out", str(model)]) == 0
+    assert "pedal output pulses (3 modes)" in capsys.readouterr().out
+    assert HCSAgent.load(model).pedal_output == "pulses"
+    with pytest.raises(SystemExit):
+        main([*args, "--pedal-output", "bang", "--out", str(tmp_path / "x.npz")])
+    assert "invalid choice: 'bang'" in capsys.readouterr().err

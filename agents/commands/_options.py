@@ -29,6 +29,8 @@ RL_NORMALIZATIONS = ("fixed", "running", "none")
 """The RL baselines' observation normalisations (agents.rl.settings.NORMALIZATIONS)."""
 HCS_CANDIDATE_POOLS = ("variable", "sinusoidal", "sigmoidal")
 """The cascade network's candidate pools (agents.cascade.activations.CANDIDATE_POOLS)."""
+HCS_PEDAL_OUTPUTS = ("continuous", "modes", "pulses")
+"""The HCS model's pedal outputs (agents.imitation.pedal.PEDAL_OUTPUTS)."""
 BC_ACTIVATIONS = ("tanh", "relu")
 """The behaviour-cloning MLP's activations (agents.imitation.bc.ACTIVATIONS)."""
 DRIVE_KEYS_HELP = "Enter start · Space pause · R restart run (not recorded) · Esc end"

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from agents.commands._options import (
     HCS_CANDIDATE_POOLS,
+    HCS_PEDAL_OUTPUTS,
     HIDDEN_UNITS,
     MAX_HIDDEN_UNITS,
     add_representation_arguments,
@@ -42,6 +43,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--activations", choices=HCS_CANDIDATE_POOLS, default="variable", help="the candidates' activations"
+    )
+    parser.add_argument(
+        "--pedal-output",
+        choices=HCS_PEDAL_OUTPUTS,
+        default="continuous",
+        help="pedal force: the network's, or levels read off the recordings (docs: Discontinuous commands)",
     )
     add_training_arguments(parser, 0.0)
 
@@ -107,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
         random_state=args.seed,
         verbose=not args.quiet,
         steer_deadband_rad=args.steer_deadband,
+        pedal_output=args.pedal_output,
     )
     fit_and_save(agent, args, episodes)
     summary = agent.training_
