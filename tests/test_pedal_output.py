@@ -106,10 +106,15 @@ def test_pulses_hold_levels_whose_average_follows_the_force():
 
 
 def test_round_trip_and_determinism(oliver_episode, tmp_path):
+    """Fitting is deterministic, and another pedal output on a fitted agent is the agent fit with it."""
+    plain = _fit(oliver_episode, "continuous")
     for output in PEDAL_OUTPUTS[1:]:
         agent = _fit(oliver_episode, output)
         assert agent.pedal_.n_modes == 3 and output in agent.describe()
-        again = _fit(oliver_episode, output)
+        again = plain.with_pedal_output(output, oliver_episode)
+        assert again.pedal_output == output and plain.pedal_ is None
+        np.testing.assert_array_equal(again.regressor_.to_arrays()[1]["output_weights"],
+                                      agent.regressor_.to_arrays()[1]["output_weights"])  # fmt: skip
         _, first = agent.pedal_.to_arrays()
         for name, array in again.pedal_.to_arrays()[1].items():
             np.testing.assert_array_equal(array, first[name])

@@ -56,6 +56,7 @@ the pedal output) load with ``pedal_output="continuous"``.
 
 from __future__ import annotations
 
+import copy
 import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -211,10 +212,7 @@ class HCSAgent(RepresentationPolicy):
         self.steer_deadband_rad_ = (
             steer_deadband(train) if self.steer_deadband_rad == "auto" else float(self.steer_deadband_rad)
         )
-        self.pedal_ = None
-        if self.pedal_output != "continuous":
-            network = regressor.predict(X)[:, 1]
-            self.pedal_ = PedalModes.fit(X, y[:, 1], network, self.representation.tau, self.pedal_output)
+        self.pedal_ = self._fit_pedal(X, y)
         self.training_ = {
             "n_samples": int(X.shape[0]),
             "n_episodes": len(train),
@@ -229,6 +227,30 @@ class HCSAgent(RepresentationPolicy):
             "pedal_modes": 1 if self.pedal_ is None else self.pedal_.n_modes,
         }
         return self
+
+    def _fit_pedal(self, X: np.ndarray, y: np.ndarray) -> PedalModes | None:
+        """The pedal output's model on the training samples (None for "continuous")."""
+        if self.pedal_output == "continuous":
+            return None
+        network = self._check_fitted().predict(X)[:, 1]
+        return PedalModes.fit(X, y[:, 1], network, self.representation.tau, self.pedal_output)
+
+    def with_pedal_output(
+        self, pedal_output: str, episodes: EpisodeSource | Iterable[EpisodeSource]
+    ) -> HCSAgent:
+        """A copy of this fitted agent with another pedal output, fitted on ``episodes`` (the training
+        episodes): the network does not depend on the pedal output, so this is the agent
+        ``fit`` with ``pedal_output`` would give, without training the network again."""
+        output = check_pedal_output(pedal_output, "HCSAgent")
+        self._check_fitted()
+        agent = copy.copy(self)
+        agent.pedal_output = output
+        agent.pedal_ = agent._fit_pedal(*training_set(self.representation, load_episodes(episodes)))
+        agent.training_ = {
+            **(self.training_ or {}),
+            "pedal_modes": 1 if agent.pedal_ is None else agent.pedal_.n_modes,
+        }
+        return agent
 
     def _check_fitted(self) -> CascadeRegressor:
         regressor = getattr(self, "regressor_", None)
