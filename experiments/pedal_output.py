@@ -18,23 +18,32 @@ on the pedal output, so it is trained once per preset and seed and each output f
 * **pedal**: the modes read off the training targets and the share of the rollouts' decisions that
   change P_f by more than 1000 N (the pedal's jumps; the driver's own share beside it).
 
+``--dwell-percentiles P ...`` runs instead the sweep that chose the pulses' dwell rule
+(:data:`agents.imitation.pedal.DWELL_PERCENTILE`): oliver's pulses with the dwell at each
+percentile of his mode holds, on tuning roads (``--road-seed 6000``), completion and P_f jumps.
+
     .venv/bin/python experiments/pedal_output.py [--presets oliver] [--train-seeds 0 1 2] [--roads 20]
 """
 
 from __future__ import annotations
 
+import argparse
+import copy
+import dataclasses
 import time
 
 import numpy as np
 
-from agents.compare.recipes import preset_agent, shipped_demonstrations
+from agents.compare.recipes import preset_agent, preset_representation, shipped_demonstrations
 from agents.compare.scoring import comparison_roads
+from agents.imitation.demonstrations import load_episodes, training_set
 from agents.imitation.hcs import HCSAgent
-from agents.imitation.pedal import LEVEL_GAP_N, PEDAL_OUTPUTS
+from agents.imitation.pedal import LEVEL_GAP_N, PEDAL_OUTPUTS, band_of, mode_holds
 from agents.scripted import PRESETS
 from hcs_gym.recording.shipped import shipped_dataset
 from hcs_gym.reporting import add_roads_arguments, closed_loop, machine_line, markdown_table, script_parser
-from hcs_gym.similarity_study import load_driver_runs, model_rollouts, run_study
+from hcs_gym.similarity_study import load_driver_runs, model_rollouts, random_drives, roll_out, run_study
+from hcs_gym.similarity_study.runs import RunGroups
 
 JUMP_N = LEVEL_GAP_N
 """A change of P_f larger than this (N) between steps counts as a pedal jump."""
@@ -52,18 +61,57 @@ def spread(values: list[float], fmt: str) -> str:
     return f"{text} (min {format(min(values), fmt)})" if len(values) > 1 else text
 
 
+def dwell_sweep(args: argparse.Namespace, references: RunGroups) -> list[list[str]]:
+    """How the pulses' dwell rule was chosen: oliver's pulses with the dwell at each of
+    ``--dwell-percentiles`` of his mode holds, per training seed, on the ``--roads`` roads from
+    ``--road-seed`` (tuning roads, not the reported ones): completion and P_f jumps per step."""
+    demonstrations = shipped_demonstrations("oliver")
+    _, y = training_set(preset_representation("oliver"), load_episodes(demonstrations))
+    drives = random_drives(args.roads, args.road_seed, 2000.0, references["oliver"][0].env_kwargs)
+    rows = []
+    for seed in args.train_seeds:
+        network = preset_agent("oliver", seed).fit(demonstrations)
+        pulses = network.with_pedal_output("pulses", demonstrations)
+        holds = mode_holds(band_of(pulses.pedal_.bands, y[:, 1]))
+        for percentile in [None, *args.dwell_percentiles]:
+            agent = network
+            if percentile is not None:
+                dwell = max(float(np.percentile(holds, percentile)) / network.representation.tau, 1.0)
+                agent = copy.copy(pulses)
+                agent.pedal_ = dataclasses.replace(pulses.pedal_, dwell=dwell)
+            runs = roll_out(agent, drives, "oliver", "oliver's HCS model", progress=False)
+            completion = np.mean([run.end_reason == "road_end" for run in runs])
+            what = (
+                "continuous"
+                if percentile is None
+                else f"pulses, dwell {percentile:g}th percentile = {dwell:g}"
+            )
+            rows.append(
+                [seed, what, f"{completion:.0%}", f"{jump_share([r.trajectory[:, -1] for r in runs]):.1%}"]
+            )
+            print(rows[-1], flush=True)
+    return rows
+
+
 def main() -> int:
     parser = script_parser(__doc__)
     parser.add_argument("--presets", nargs="+", default=["oliver", "tim", "stan"], choices=list(PRESETS))
     parser.add_argument("--outputs", nargs="+", default=list(PEDAL_OUTPUTS), choices=list(PEDAL_OUTPUTS))
     parser.add_argument("--train-seeds", nargs="+", type=int, default=[0, 1, 2], help="on/off pedal presets")
     parser.add_argument("--other-seeds", nargs="+", type=int, default=[0], help="continuous pedal presets")
+    parser.add_argument("--dwell-percentiles", nargs="+", type=float, help="instead: the pulses' dwell sweep")
     add_roads_arguments(parser)
     args = parser.parse_args()
     start = time.perf_counter()
     machine = machine_line()
     roads = comparison_roads(args.roads, args.road_seed, 2000.0)
     references = load_driver_runs([shipped_dataset(d, "train") for d in PRESETS])
+    if args.dwell_percentiles:
+        rows = dwell_sweep(args, references)
+        print(f"\noliver's pulses by dwell: {args.roads} roads from {args.road_seed}; "
+              f"{time.perf_counter() - start:.0f} s\nat the start: {machine}")  # fmt: skip
+        print(markdown_table(rows, ["seed", "pedal output", "completion", "P_f jumps per step"]))
+        return 0
     held_out = load_driver_runs([shipped_dataset(d, "test") for d in PRESETS])
     seeds = {n: args.train_seeds if PRESETS[n].pedal == "on_off" else args.other_seeds for n in args.presets}
     figures: dict[tuple[str, str], dict[str, list]] = {}

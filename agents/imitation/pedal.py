@@ -96,6 +96,11 @@ def band_of(bands: np.ndarray, forces_n: np.ndarray) -> np.ndarray:
     return np.argmin(distance, axis=1)
 
 
+def mode_holds(modes: np.ndarray) -> np.ndarray:
+    """Lengths (steps) of the runs of one mode in a sequence of modes (m,) of consecutive steps."""
+    return np.diff(np.flatnonzero(np.diff(np.concatenate([[-1], modes, [-1]])) != 0))
+
+
 def _softmax(logits: np.ndarray) -> np.ndarray:
     shifted = np.exp(logits - logits.max(axis=1, keepdims=True))
     return shifted / shifted.sum(axis=1, keepdims=True)
@@ -144,8 +149,7 @@ class PedalModes:
             return cls(bands, np.zeros(1), weights, np.zeros(n_inputs), np.ones(n_inputs), 1.0, output)
         modes = band_of(bands, targets_n)
         levels = np.array([targets_n[modes == j].mean() for j in range(k)])
-        runs = np.diff(np.flatnonzero(np.diff(np.concatenate([[-1], modes, [-1]])) != 0))
-        dwell = max(float(np.percentile(runs, DWELL_PERCENTILE)) / tau, 1.0)
+        dwell = max(float(np.percentile(mode_holds(modes), DWELL_PERCENTILE)) / tau, 1.0)
         inputs = np.column_stack([X, network_n])
         mean, scale = inputs.mean(axis=0), inputs.std(axis=0)
         model = cls(bands, levels, weights, mean, np.where(scale > 0.0, scale, 1.0), dwell, output)
