@@ -28,9 +28,8 @@ Pedal output. A driver who works the pedal in bands (on/off: full gas, coasting,
 a network whose force fades between them. ``pedal_output="modes"`` reads the pedal levels off the
 training targets, fits a mode classifier with hysteresis and keeps the network's force inside the
 decided mode's band; ``"pulses"`` switches between the levels around the network's force so that
-their time average follows it (:mod:`agents.imitation.pedal`). A
-driver with a continuous pedal gets one mode, and the output is exactly the network's
-(docs/hcs-agent.md, "Discontinuous commands").
+their time average follows it (:mod:`agents.imitation.pedal`). A driver with a continuous pedal
+gets one mode, and the output is exactly the network's (docs/hcs-agent.md, "Discontinuous commands").
 
 Closed-loop drift. A model that sees its own past commands can reach a low training error by
 learning u(k+1) ~ u(k) and ignoring the road; in closed loop it then drifts into states the driver
