@@ -22,6 +22,7 @@ COMMANDS = (
     "replay",
     "rollout",
     "similarity",
+    "teach",
     "train",
     "train-bc",
     "train-rl",

@@ -279,7 +279,7 @@ def test_display_problems() -> None:
 def test_version_2_metadata_loads_without_a_pace(event_queue, tmp_path) -> None:
     _drive(tmp_path / "old", Person({3: [(pygame.K_ESCAPE, True)]}))
     document = load(tmp_path / "old")[0].metadata.to_dict()
-    assert document["schema_version"] == 3 and document["pace"] is not None
+    assert document["schema_version"] == 4 and document["pace"] is not None
     del document["pace"]
     document["schema_version"] = 2
     meta = EpisodeMetadata.from_json(json.dumps(document), "old")

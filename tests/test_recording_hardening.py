@@ -238,7 +238,7 @@ def test_an_imported_dataset_loads_without_invented_channels_and_is_not_replayed
 
 def test_source_and_env_id_are_checked(dataset):
     meta = load(dataset, [0])[0].metadata
-    assert meta.source == "hcs-gym" and meta.schema_version == SCHEMA_VERSION == 3
+    assert meta.source == "hcs-gym" and meta.schema_version == SCHEMA_VERSION == 4
     with pytest.raises(ValueError, match="only an imported dataset has no env"):
         dataclasses.replace(meta, env_id=None)
     with pytest.raises(ValueError, match="source must be 'hcs-gym' or 'imported:<format>'"):

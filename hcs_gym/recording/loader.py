@@ -28,7 +28,7 @@ from hcs_gym.recording.manifest import (
     read_episode,
     read_manifest,
 )
-from hcs_gym.recording.schema import EpisodeMetadata, check_env_spec, episode_step_limit
+from hcs_gym.recording.schema import NAN_ALLOWED_INFOS, EpisodeMetadata, check_env_spec, episode_step_limit
 
 INTENDED_ACTION_INFO = "intended_action"
 """Info key of the driver's own command when perturbations were injected (row 0, the reset, is NaN)."""
@@ -144,8 +144,14 @@ def _metadata(attrs: Mapping[str, Any], manifest: Manifest, index: int) -> Episo
 
 def _check_finite(arrays: EpisodeArrays, source: Path) -> None:
     """DatasetError naming the array (as :class:`Episode` names it) and the first step with a NaN or
-    inf; the intended command's reset row, NaN by design, is not a step."""
+    inf; the intended command's reset row, NaN by design, is not a step, and p of eq. (39) is NaN
+    before its first window (only inf is damage there)."""
     infos = dict(arrays.infos)
+    for key in NAN_ALLOWED_INFOS:
+        values = infos.pop(key, None)
+        if values is not None and values.dtype.kind == "f" and np.isinf(values).any():
+            step = int(np.argmax(np.isinf(values)))
+            raise DatasetError(f"{source}: infos[{key!r}] holds an inf at step {step}")
     intended = infos.pop(INTENDED_ACTION_INFO, None)
     named = {
         "observations": arrays.observations,

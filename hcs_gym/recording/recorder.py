@@ -195,10 +195,15 @@ class EpisodeRun:
         )
 
     def metadata(
-        self, driver: DriverInfo, end_reason: str | None = None, pace: Mapping[str, float] | None = None
+        self,
+        driver: DriverInfo,
+        end_reason: str | None = None,
+        pace: Mapping[str, float] | None = None,
+        teaching: Mapping[str, Any] | None = None,
     ) -> EpisodeMetadata:
         """The episode's :class:`EpisodeMetadata` (``end_reason`` defaults to the env's; ``pace``: how fast
-        a paced drive ran, :meth:`hcs_gym.render.pace.PaceMeter.summary`)."""
+        a paced drive ran, :meth:`hcs_gym.render.pace.PaceMeter.summary`; ``teaching``: a teaching
+        run's record, :mod:`hcs_gym.recording.schema`)."""
         record = self._env_record
         spec = self.env.spec
         return EpisodeMetadata(
@@ -224,6 +229,7 @@ class EpisodeRun:
             end_reason=end_reason if end_reason is not None else self.end_reason,
             perturbation=self._perturbation_spec,
             pace=None if pace is None else dict(pace),
+            teaching=None if teaching is None else to_jsonable(dict(teaching)),
         )
 
 
@@ -247,10 +253,12 @@ def commit(
     driver: DriverInfo,
     end_reason: str | None = None,
     pace: Mapping[str, float] | None = None,
+    teaching: Mapping[str, Any] | None = None,
 ) -> int:
     """Write a finished (or, with ``end_reason``, an ended-early) episode; returns its index."""
     arrays = run.arrays(truncate_unfinished=end_reason is not None)
-    return writer.append(arrays, run.metadata(driver, end_reason, pace).to_json(), seed=run.reset_seed)
+    document = run.metadata(driver, end_reason, pace, teaching).to_json()
+    return writer.append(arrays, document, seed=run.reset_seed)
 
 
 def record(

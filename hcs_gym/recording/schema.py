@@ -4,7 +4,7 @@ Every episode of a recording carries one :class:`EpisodeMetadata` document, stor
 in the ``hcs_gym_metadata`` attribute of the episode's HDF5 group (plain Minari shows it in
 ``dataset.storage.get_episode_metadata``). JSON rather than Minari's flattened attributes because a
 road's segment list and a driver's parameters are nested lists and dicts that HDF5 attributes cannot
-hold. Version 3 keys, all always present (``None`` where a key does not apply):
+hold. Version 4 keys, all always present (``None`` where a key does not apply):
 
 ======================  ======================================================================
 ``schema_version``      integer, this module's :data:`SCHEMA_VERSION` when written
@@ -33,10 +33,22 @@ hold. Version 3 keys, all always present (``None`` where a key does not apply):
 ``pace``                how fast a person's paced drive really ran (``hcs_gym.render.pace``):
                         ``real_time_factor_mean``, ``real_time_factor_min`` (the slowest second),
                         ``fps_mean``, ``fps_target``; ``None`` for other drivers
+``teaching``            a teaching run's record (``hcs-gym teach``): ``teachers`` (name, kind and
+                        file of each), ``blend``, ``reference`` (the file of lambda_Gamma),
+                        ``window_symbols``, ``advice_switches`` ([step, on] for every switch of
+                        the advice), ``teacher_p``; ``None`` for other runs
 ======================  ======================================================================
 
-Version 1 documents (no ``source``) are read as ``source="hcs-gym"``, version 1 and 2 documents (no
-``pace``) as ``pace=None``. A recording is data, never
+Per-step fields are info keys (arrays of T + 1 rows, the reset's first): a teaching run adds
+:data:`ADVICE_INFO` (the advice shown for o_k, [delta_rad, P_f_N]), :data:`ADVICE_ON_INFO` (whether it
+was shown) and :data:`LEARNING_P_INFO` (p of eq. 39 after step k, NaN until the first window is full).
+
+The one rule for fields added to recordings: every addition bumps :data:`SCHEMA_VERSION` once and
+:meth:`EpisodeMetadata.from_json` fills the new metadata keys of older documents with their "does not
+apply" value, so every older recording still loads; new info keys are optional (older episodes lack
+them). Version 1 documents (no ``source``) are read as ``source="hcs-gym"``, version 1 and 2 documents
+(no ``pace``) as ``pace=None``, version 1 to 3 documents (no ``teaching``) as ``teaching=None``.
+A recording is data, never
 code: :func:`check_env_spec` accepts only the env id hcs-gym registers and keyword arguments of its
 ``__init__`` with the types and ranges it takes, and roads only as specs (a generator call could
 make any Gymnasium env), before anything is made from them.
@@ -65,7 +77,15 @@ from hcs_gym.recording.manifest import MAX_EPISODE_STEPS
 from hcs_gym.road import RandomRoadConfig, Road
 from hcs_gym.simulation import EnvConfig
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
+ADVICE_INFO = "advice"
+"""Info key of a teaching run's advice for each observation, [delta_rad, P_f_N] (schema version 4)."""
+ADVICE_ON_INFO = "advice_on"
+"""Info key: whether the advice was shown at each observation (bool)."""
+LEARNING_P_INFO = "learning_p"
+"""Info key: p of eq. (39) after each step, NaN before the first full window."""
+NAN_ALLOWED_INFOS = (LEARNING_P_INFO,)
+"""Info keys whose NaN means "not defined yet" rather than damage."""
 DRIVER_KINDS = ("human", "scripted", "model")
 SESSION_ENDED = "session_ended"
 """``end_reason`` of an episode a person ended early (Esc, closed window, Ctrl-C)."""
@@ -95,6 +115,7 @@ _FIELD_TYPES: dict[str, tuple[str, ...]] = {
     "end_reason": (_STR, _NONE),
     "perturbation": (_MAPPING, _NONE),
     "pace": (_MAPPING, _NONE),
+    "teaching": (_MAPPING, _NONE),
     "source": (_STR,),
     "schema_version": (_INT,),
 }
@@ -180,6 +201,7 @@ class EpisodeMetadata:
     end_reason: str | None
     perturbation: dict[str, Any] | None
     pace: dict[str, float] | None = None
+    teaching: dict[str, Any] | None = None
     source: str = SOURCE_HCS_GYM
     schema_version: int = SCHEMA_VERSION
 
@@ -241,6 +263,8 @@ class EpisodeMetadata:
             document = {"source": SOURCE_HCS_GYM, **document}
         if version <= 2:
             document = {"pace": None, **document}
+        if version <= 3:
+            document = {"teaching": None, **document}
         names = {field.name for field in dataclasses.fields(cls)}
         missing = sorted(names - document.keys())
         unknown = sorted(document.keys() - names)

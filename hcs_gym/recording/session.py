@@ -29,6 +29,11 @@ A drive needs a display a person looks at: ``render_mode="human"`` refuses to st
 (:func:`display_problem`). ``render_mode="rgb_array"`` draws off screen without pacing; tests and
 synthetic people drive it with posted key events from ``on_frame``, called with a
 :class:`SessionFrame` after each frame is drawn and before its keys are read.
+
+Two hooks extend a session without a second loop: a :class:`~hcs_gym.recording.companion.SessionCompanion`
+(``hcs-gym teach``'s advice, its key, HUD parts and per-step fields) and ``driver_policy``, an
+SB3-style policy that gives the commands instead of the person's keys (a headless apprentice; the keys
+still start, pause, toggle and end).
 """
 
 from __future__ import annotations
@@ -48,6 +53,7 @@ import pygame
 
 import hcs_gym
 from hcs_gym.layout import DT_S
+from hcs_gym.recording.companion import SessionCompanion
 from hcs_gym.recording.keyboard import (
     DEFAULT_GAMEPAD_AXES,
     DEFAULT_RAMP_RATES,
@@ -58,7 +64,14 @@ from hcs_gym.recording.keyboard import (
 )
 from hcs_gym.recording.keymap import DRIVE_ACTIONS, Action, key_help, key_table
 from hcs_gym.recording.perturbation import Perturbation
-from hcs_gym.recording.recorder import DriverInfo, EpisodeRun, commit, open_dataset, random_road_options
+from hcs_gym.recording.recorder import (
+    DriverInfo,
+    EpisodeRun,
+    Policy,
+    commit,
+    open_dataset,
+    random_road_options,
+)
 from hcs_gym.recording.schema import SESSION_ENDED
 from hcs_gym.recording.storage import DatasetWriter, WriteMode
 from hcs_gym.render import Renderer
@@ -162,6 +175,8 @@ class _Session:
     ) -> None:
         self.env, self.window, self.human, self.driver, self.writer = env, window, human, driver, writer
         self.plan, self.result = plan, result
+        self.companion = plan.companion
+        self.commands: Policy = human if plan.driver_policy is None else plan.driver_policy
         self.keys: InputTracker = human.tracker
         self.step_s = DT_S * env.unwrapped.config.action_repeat
         self.countdown_steps = round(plan.countdown_s / self.step_s)
@@ -178,7 +193,7 @@ class _Session:
         seed = self.plan.road_seed + self.run_index
         run = EpisodeRun(
             self.env,
-            self.human,
+            self.commands,
             random_road_options(seed, self.plan.road_length_m),
             reset_seed=seed,
             perturbation=self.plan.perturbation,
@@ -187,6 +202,8 @@ class _Session:
         road = self.env.unwrapped.road
         self.window.set_road(road.median_xy(), road.width_m)
         self.meter = PaceMeter(self.step_s)
+        if self.companion is not None:
+            self.companion.start_run(run, self.run_index)
         return run
 
     def _enter(self, phase: Phase) -> None:
@@ -218,13 +235,20 @@ class _Session:
                     self.meter.restart()
                 else:
                     self.meter.tick()
-                    if self.run.step():
+                    ended = self.run.step()
+                    if self.companion is not None:
+                        self.companion.after_step(self.run)
+                    if ended:
                         self._commit()
 
     def _answer_keys(self) -> bool:
         """Act on the keys pressed this frame (the others are dropped); True when the session is over."""
         keys = self.keys
         start, restart, any_key = keys.take(Action.START), keys.take(Action.RESTART), keys.take_any_key()
+        if self.companion is not None:
+            for action in self.companion.actions:
+                for _ in range(keys.presses.count(action)):
+                    self.companion.press(action, self.run)
         keys.presses.clear()
         if self.phase is Phase.SUMMARY:
             return any_key and self.shown > SUMMARY_GRACE_STEPS
@@ -243,8 +267,9 @@ class _Session:
     def _commit(self, end_reason: str | None = None) -> None:
         """Write the current run (``end_reason`` None: as the env ended it) and show why it ended."""
         run = self.run
+        teaching = None if self.companion is None else self.companion.run_record(run)
         self.result.episodes.append(
-            commit(self.writer, run, self.driver, end_reason=end_reason, pace=self.meter.summary())
+            commit(self.writer, run, self.driver, end_reason, self.meter.summary(), teaching)
         )
         reason = end_reason if end_reason is not None else str(run.end_reason)
         self.result.end_reasons.append(reason)
@@ -279,6 +304,8 @@ class _Session:
         if self.phase is Phase.DRIVING and self.meter.fps is not None:
             lines.append(f"{self.meter.fps:4.0f} fps   {self.meter.real_time_factor:.2f} x real time")
         lines.append(self._help_line())
+        if self.companion is not None:
+            lines, overlay = self.companion.decorate(lines, overlay, self.phase is Phase.DRIVING)
         self.window.draw(
             info["pose"], info["speed_mps"], float(applied[0]), float(applied[1]), lines, overlay
         )
@@ -294,8 +321,11 @@ class _Session:
         if self.phase is Phase.SUMMARY:
             return "any key closes"
         if self.phase in (Phase.WAITING, Phase.ENDED):
-            return key_help((Action.START, Action.QUIT))
-        return key_help((Action.PAUSE, Action.RESTART, Action.QUIT), self.keys.paused)
+            return key_help((Action.START, *self._extra_actions(), Action.QUIT))
+        return key_help((Action.PAUSE, Action.RESTART, *self._extra_actions(), Action.QUIT), self.keys.paused)
+
+    def _extra_actions(self) -> tuple[Action, ...]:
+        return () if self.companion is None else self.companion.actions
 
     def _overlay(self) -> HudOverlay:
         phase, run = self.phase, self.run
@@ -341,7 +371,7 @@ class _Session:
 
 @dataclass(frozen=True)
 class _Plan:
-    """The session's runs: how many, their roads, countdown, perturbation and the frame hook."""
+    """The session's runs: how many, their roads, countdown, perturbation and the hooks."""
 
     n_runs: int
     road_seed: int
@@ -349,6 +379,8 @@ class _Plan:
     countdown_s: float
     perturbation: Perturbation | None
     on_frame: Callable[[SessionFrame], None] | None
+    companion: SessionCompanion | None = None
+    driver_policy: Policy | None = None
 
 
 def drive_session(
@@ -368,9 +400,12 @@ def drive_session(
     env_kwargs: Mapping[str, Any] | None = None,
     render_mode: Literal["human", "rgb_array"] = "human",
     on_frame: Callable[[SessionFrame], None] | None = None,
+    companion: SessionCompanion | None = None,
+    driver_policy: Policy | None = None,
 ) -> SessionResult:
     """Let a person drive ``n_episodes`` runs on roads ``road_seed``, ``road_seed + 1``, … from
-    ``speed_mps``, recording each (module docstring).
+    ``speed_mps``, recording each (module docstring). ``companion`` rides along (advice, its keys and
+    fields); ``driver_policy`` gives the commands instead of the keys (recorded as a scripted driver).
 
     ``render_mode="human"`` needs a real display (ValueError "drive needs a real display: ..." before
     anything is opened); ``"rgb_array"`` draws off screen, unpaced, for tests and synthetic people
@@ -398,17 +433,24 @@ def drive_session(
         human = HumanDriver(
             env.action_space.low, env.action_space.high, step_s, InputTracker(), rates, joystick, axes
         )
+        if companion is not None:
+            human.tracker.actions = (*human.tracker.actions, *companion.actions)
         window = Window(Renderer(render_mode, fps=round(1 / step_s)), human.tracker)
     except BaseException:
         env.close()
         raise
-    plan = _Plan(n_episodes, road_seed, road_length_m, countdown_s, perturbation, on_frame)
+    plan = _Plan(
+        n_episodes, road_seed, road_length_m, countdown_s, perturbation, on_frame, companion, driver_policy
+    )
+    driver = (
+        DriverInfo(driver_name, "human", human.params)
+        if driver_policy is None
+        else DriverInfo.of(driver_policy, driver_name, "scripted")
+    )
     result = SessionResult(Path(out))
     try:
         with open_dataset(out, env, mode, description=f"{driver_name} driving HCSDriving-v0") as writer:
-            session = _Session(
-                env, window, human, DriverInfo(driver_name, "human", human.params), writer, plan, result
-            )
+            session = _Session(env, window, human, driver, writer, plan, result)
 
             def save_before_exit() -> str:
                 session.save_unfinished()

@@ -1,5 +1,6 @@
 """The HUD of the driver's view: speed, steering and gas/brake read-outs, caller lines, the map inset,
-and a window's :class:`HudOverlay` (countdown, centred message, warning line, perturbation marker)."""
+and a window's :class:`HudOverlay` (countdown, centred message, warning line, perturbation marker,
+and a teacher's advice: ghost markers on the bars, its path, a notice and the live p(t) plot)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import pygame
 
 from hcs_gym.layout import FORCE_MAX_N, FORCE_MIN_N, STEER_LIMIT_RAD
 from hcs_gym.render.palette import (
+    ADVICE_COLOUR,
     BRAKE_COLOUR,
     CAR_MARKER_COLOUR,
     FINISH_COLOUR,
@@ -56,6 +58,16 @@ class HudOverlay:
     """A line in warning colours under the caller lines (e.g. the drive runs slower than real time)."""
     pulse: tuple[float, float] | None = None
     """The perturbation active in the applied command (delta_rad, P_f_N): a marker over the read-outs."""
+    ghost: tuple[float, float] | None = None
+    """A teacher's advice (delta_rad, P_f_N): hollow markers on the steering and gas/brake bars."""
+    path_world: np.ndarray | None = None
+    """(K, 2) world points (m) of the teacher's path: drawn in the view and on the map."""
+    notice: str | None = None
+    """A second warning line (e.g. the state is far from the teacher's experience)."""
+    p_history: tuple[float, ...] = ()
+    """Recent values of p (eq. 39): a small plot above the read-outs."""
+    p_threshold: float | None = None
+    """The "learned" level of p, a dashed line in the plot."""
 
 
 class Hud:
@@ -139,8 +151,14 @@ class Hud:
         y = self._draw_lines(canvas, [(line, HUD_TEXT_COLOUR, HUD_PANEL_COLOUR) for line in lines])
         if overlay is None:
             return
-        if overlay.warning is not None:
-            self._draw_lines(canvas, [(overlay.warning, WARNING_TEXT_COLOUR, WARNING_PANEL_COLOUR)], y)
+        warnings = [text for text in (overlay.warning, overlay.notice) if text is not None]
+        if warnings:
+            boxed = [(text, WARNING_TEXT_COLOUR, WARNING_PANEL_COLOUR) for text in warnings]
+            self._draw_lines(canvas, boxed, y)
+        if overlay.ghost is not None:
+            self._draw_ghost(canvas, *overlay.ghost)
+        if overlay.p_history:
+            self._draw_plot(canvas, overlay.p_history, overlay.p_threshold)
         if overlay.pulse is not None:
             self._draw_pulse(canvas, *overlay.pulse)
         if overlay.countdown is not None:
@@ -178,6 +196,43 @@ class Hud:
         elif clipped < 0:
             length = round(clipped / FORCE_MIN_N * (zero_x - force.left))
             pygame.draw.rect(canvas, BRAKE_COLOUR, (zero_x - length, force.top, length, force.height))
+
+    def _draw_ghost(self, canvas: pygame.Surface, steer_rad: float, force_N: float) -> None:
+        """The advice as hollow markers on the steering and gas/brake bars."""
+        x0, y0 = self.panel_rect.topleft
+        steer, force = self.steer_bar.move(x0, y0), self.force_bar.move(x0, y0)
+        fraction = float(np.clip(steer_rad / STEER_LIMIT_RAD, -1.0, 1.0))
+        steer_x = steer.centerx - round(fraction * 0.5 * steer.width)
+        pygame.draw.rect(canvas, ADVICE_COLOUR, (steer_x - 5, steer.top - 5, 10, steer.height + 10), 2)
+        zero_x = x0 + self._force_zero_x()
+        clipped = float(np.clip(force_N, FORCE_MIN_N, FORCE_MAX_N))
+        span = (force.right - zero_x) / FORCE_MAX_N if clipped >= 0 else (zero_x - force.left) / -FORCE_MIN_N
+        force_x = zero_x + round(clipped * span)
+        pygame.draw.rect(canvas, ADVICE_COLOUR, (force_x - 5, force.top - 5, 10, force.height + 10), 2)
+
+    def _draw_plot(self, canvas: pygame.Surface, values: Sequence[float], threshold: float | None) -> None:
+        """p (eq. 39) over its recent values above the read-outs; y from 0 to max(1.2 x threshold, p)."""
+        s = self.scale
+        box = pygame.Rect(0, 0, self.panel_rect.width, round(70 * s))
+        box.bottomleft = (self.panel_rect.left, self.panel_rect.top - round(40 * s))
+        canvas.fill(HUD_PANEL_COLOUR, box)
+        pygame.draw.rect(canvas, HUD_TRACK_COLOUR, box, 1)
+        top = max(max(values), 1.2 * threshold if threshold is not None else 0.0, 1e-9)
+        inner = box.inflate(-round(8 * s), -round(8 * s))
+
+        def row(value: float) -> int:
+            return inner.bottom - round(min(value / top, 1.0) * inner.height)
+
+        if threshold is not None:
+            for x in range(inner.left, inner.right, 8):
+                pygame.draw.line(canvas, HUD_TEXT_COLOUR, (x, row(threshold)), (x + 3, row(threshold)))
+        if len(values) > 1:
+            xs = np.linspace(inner.left, inner.right, len(values))
+            points = [(float(x), float(row(v))) for x, v in zip(xs, values, strict=True)]
+            pygame.draw.lines(canvas, ADVICE_COLOUR, False, points, 2)
+        level = "" if threshold is None else f" / {threshold:.3f}"
+        label = self._text("small", f"p {values[-1]:.3f}{level}")
+        canvas.blit(label, (inner.left + 2, inner.top))
 
     def _draw_lines(
         self, canvas: pygame.Surface, lines: Sequence[tuple[str, Colour, Colour]], y: int = -1
@@ -255,8 +310,11 @@ class MapInset:
         relative = (points_world - self.centre_m) * self.scale
         return np.array(self.rect.center) + np.stack([relative[..., 0], -relative[..., 1]], axis=-1)
 
-    def draw(self, canvas: pygame.Surface, pose: np.ndarray) -> None:
+    def draw(self, canvas: pygame.Surface, pose: np.ndarray, path_world: np.ndarray | None = None) -> None:
+        """The map, ``path_world`` (K, 2) on it if given, and the car."""
         canvas.blit(self.picture, self.rect)
+        if path_world is not None and len(path_world) > 1:
+            pygame.draw.lines(canvas, ADVICE_COLOUR, False, self.to_map(path_world).tolist(), 2)
         size = 0.07 * self.rect.width
         heading = np.array([np.cos(pose[2]), -np.sin(pose[2])])  # screen rows grow downwards
         side = np.array([-heading[1], heading[0]])

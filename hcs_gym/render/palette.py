@@ -24,3 +24,5 @@ PULSE_COLOUR: Colour = (255, 140, 0)
 """The perturbation marker: an active pulse in the applied command."""
 WARNING_TEXT_COLOUR: Colour = (255, 200, 60)
 WARNING_PANEL_COLOUR: Colour = (110, 20, 20)
+ADVICE_COLOUR: Colour = (80, 220, 255)
+"""A teacher's advice: ghost markers on the read-outs, its path in the view and the map, the p(t) plot."""

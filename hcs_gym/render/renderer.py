@@ -10,7 +10,7 @@ import pygame
 
 from hcs_gym.render.camera import PerspectiveCamera, strip_polygons
 from hcs_gym.render.hud import Hud, HudOverlay, MapInset
-from hcs_gym.render.palette import EDGE_COLOUR, HILL_COLOUR, ROAD_COLOUR, Colour
+from hcs_gym.render.palette import ADVICE_COLOUR, EDGE_COLOUR, HILL_COLOUR, ROAD_COLOUR, Colour
 from hcs_gym.render.scene import MARKING_WIDTH_M, RoadScene, TransverseMarkings
 from hcs_gym.render.scenery import background_rgb, hill_elevation_rad
 
@@ -106,7 +106,10 @@ class Renderer:
         canvas.blit(self._background, (0, 0))
         self._draw_hills(pose_array[2])
         self._draw_road(self._scene, pose_array)
-        self._map.draw(canvas, pose_array)
+        path = None if overlay is None else overlay.path_world
+        if path is not None:
+            self._draw_path(np.asarray(path, dtype=np.float64), pose_array)
+        self._map.draw(canvas, pose_array, path)
         self._hud.draw(canvas, speed_mps, steer_rad, force_N, hud_lines, overlay)
         if self._clock is not None:
             pygame.event.pump()
@@ -161,6 +164,21 @@ class Renderer:
         if pose_array.shape != (3,) or not np.isfinite(pose_array).all():
             raise ValueError(f"{caller}: pose must be three finite numbers (x_m, y_m, psi_rad), got {pose}")
         return pose_array
+
+    def _draw_path(self, path_world: np.ndarray, pose: np.ndarray) -> None:
+        """A path of ground points (K, 2) as a line in the view, broken where it is not visible."""
+        pixels = self.camera.project(path_world, pose)
+        visible = np.isfinite(pixels).all(axis=1)
+        run: list[tuple[float, float]] = []
+        for point, seen in zip(pixels.tolist(), visible.tolist(), strict=True):
+            if seen:
+                run.append((point[0], point[1]))
+                continue
+            if len(run) > 1:
+                pygame.draw.lines(self._canvas, ADVICE_COLOUR, False, run, 3)
+            run = []
+        if len(run) > 1:
+            pygame.draw.lines(self._canvas, ADVICE_COLOUR, False, run, 3)
 
     def _polygon(self, camera_polygon: np.ndarray, colour: Colour) -> None:
         """Clip a camera-coordinate polygon to the frustum's depth range, project it and fill it."""

@@ -62,8 +62,12 @@ _ARRAYS = (
 def _check_stored_arrays(header: Mapping[str, Any], arrays: Mapping[str, np.ndarray], n_states: int) -> None:
     """ValueError naming the array whose shape does not fit the saved header (codebook of
     ``codebook_size`` codewords of d * (frame / 2 + 1) features, one scale per channel, HMMs of
-    ``n_states`` states over the codebook's symbols) or that holds NaN or infinity."""
-    channels, frame, codebook = len(header["transforms"]), int(header["frame"]), int(header["codebook_size"])
+    ``n_states`` states over the codebook's symbols) or that holds NaN or infinity. A measure fitted
+    with ``codebook_size="auto"`` has as many codewords as its stored codebook has rows."""
+    channels, frame = len(header["transforms"]), int(header["frame"])
+    size = header["codebook_size"]
+    codewords = arrays.get("codewords")
+    codebook = int(size) if size != "auto" or not isinstance(codewords, np.ndarray) else len(codewords)
     features = channels * (frame // 2 + 1)
     check_array(arrays, "scale", (channels,), why="one per channel of the header's transforms", positive=True)
     check_array(arrays, "codewords", (codebook, features), why="codebook_size x channels x (frame / 2 + 1)")
