@@ -38,6 +38,7 @@ nav:
       - The HCS agent and evaluation: hcs-agent.md
       - Baselines and comparison: baselines.md
       - Model yourself: model-yourself.md
+      - Teaching: teaching.md
   - Reproducing the article: reproducing.md
   - Benchmarks: benchmarks.md
   - Architecture: architecture.md

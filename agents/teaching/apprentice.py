@@ -79,14 +79,65 @@ def feature_scales(representation: InputRepresentation) -> np.ndarray:
 
 @dataclass
 class ApprenticeState:
-    """The apprentice's per-episode memory: its own law's state and its feature history."""
+    """The apprentice's per-car memory: its own law's state and its feature history."""
 
     own: Any
     history: HistoryBuffer
 
 
+class Prediction:
+    """``u_pred = u_own + S theta^T phi`` for a batch of cars (module docstring), theta fixed."""
+
+    def __init__(self, own: HumanLikeDriver, theta: np.ndarray) -> None:
+        self.own, self.theta = own, theta
+        self.representation = APPRENTICE_REPRESENTATION
+        self._scales = feature_scales(self.representation)
+
+    @property
+    def n_features(self) -> int:
+        """Inputs, own command (2) and the constant."""
+        return self.representation.n_inputs + 3
+
+    def step(
+        self, batch: np.ndarray, state: ApprenticeState | None, episode_start: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, ApprenticeState]:
+        """(own commands (n, 2), features phi (n, n_features), predictions (n, 2), new state) for
+        observations (n, 35); ``state`` None or ``episode_start`` restart cars."""
+        rep = self.representation
+        if state is None:
+            state = ApprenticeState(None, rep.new_buffer(len(batch)))
+        own, own_state = self.own.predict(batch, state.own, episode_start)
+        history = rep.push(state.history, batch, episode_start)
+        own = np.asarray(own, dtype=np.float64)
+        raw = rep.online_features(history, batch)
+        ones = np.ones((len(batch), 1))
+        phi = np.concatenate([raw / self._scales, own / COMMAND_SCALE, ones], axis=1)
+        return own, phi, own + COMMAND_SCALE * (phi @ self.theta), ApprenticeState(own_state, history)
+
+
+class FrozenApprentice:
+    """The apprentice's prediction alone, theta frozen: an SB3-style policy for batched evaluation
+    (:func:`hcs_gym.evaluation.evaluate` drives many roads at once); it neither learns nor sees advice."""
+
+    def __init__(self, prediction: Prediction) -> None:
+        self.prediction = prediction
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: ApprenticeState | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, ApprenticeState]:
+        obs = np.asarray(observation, dtype=np.float32)
+        batch = obs[None, :] if obs.ndim == 1 else obs
+        _, _, predicted, state = self.prediction.step(batch, state, episode_start)
+        command = np.clip(predicted, _LOW, _HIGH).astype(np.float32)
+        return (command[0] if obs.ndim == 1 else command), state
+
+
 class Apprentice:
-    """The headless apprentice (module docstring); SB3-style :meth:`predict`."""
+    """The headless apprentice (module docstring); SB3-style :meth:`predict`, one car."""
 
     def __init__(
         self,
@@ -103,7 +154,6 @@ class Apprentice:
         if not 0.0 <= follow_weight <= 1.0:
             raise ValueError(f"follow_weight must be in [0, 1], got {follow_weight}")
         self.advice, self.learn = advice, bool(learn)
-        self.own = HumanLikeDriver(params, seed=seed)
         self.params = {
             "own_law": params,
             "learn": self.learn,
@@ -112,17 +162,16 @@ class Apprentice:
         }
         self.seed = seed
         self.forgetting, self.follow_weight = forgetting, follow_weight
-        self.representation = APPRENTICE_REPRESENTATION
-        self._scales = feature_scales(self.representation)
-        n = self.representation.n_inputs + 3
-        self.theta = np.zeros((n, 2))
+        self.prediction = Prediction(HumanLikeDriver(params, seed=seed), np.zeros((0, 2)))
+        n = self.prediction.n_features
+        self.theta = self.prediction.theta = np.zeros((n, 2))
         self.P = np.eye(n) / RLS_DELTA
         self._trace_start = float(np.trace(self.P))
         self.updates = 0
 
-    def _features(self, history: HistoryBuffer, observation: np.ndarray, own: np.ndarray) -> np.ndarray:
-        raw = self.representation.online_features(history, observation[None, :])[0]
-        return np.concatenate([raw / self._scales, own / COMMAND_SCALE, [1.0]])
+    def frozen(self) -> FrozenApprentice:
+        """The prediction alone with a copy of the current theta (:class:`FrozenApprentice`)."""
+        return FrozenApprentice(Prediction(self.prediction.own, self.theta.copy()))
 
     def _update(self, phi: np.ndarray, target: np.ndarray) -> None:
         """One RLS step towards ``target`` (2,) in units of :data:`COMMAND_SCALE` (module docstring)."""
@@ -142,22 +191,14 @@ class Apprentice:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, ApprenticeState]:
         """The command for ``observation`` (35,), learning from the advice shown for it (module docstring)."""
-        observation = np.asarray(observation, dtype=np.float32)
-        start = state is None or (episode_start is not None and bool(np.asarray(episode_start).any()))
-        if start:
-            state = ApprenticeState(None, self.representation.new_buffer(1))
-        own, own_state = self.own.predict(observation, None if start else state.own, None, deterministic)
-        history = self.representation.push(state.history, observation[None, :])
-        own = np.asarray(own, dtype=np.float64)
-        phi = self._features(history, observation, own)
+        batch = np.asarray(observation, dtype=np.float32).reshape(1, -1)
+        start = None if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(1)
+        own, phi, _, state = self.prediction.step(batch, state, start)
         shown = self.advice is not None and self.advice.advice_on
         if shown and self.learn:
-            self._update(
-                phi, (np.asarray(self.advice.current_advice, dtype=np.float64) - own) / COMMAND_SCALE
-            )
-        predicted = own + COMMAND_SCALE * (phi @ self.theta)
-        command = predicted
+            advice = np.asarray(self.advice.current_advice, dtype=np.float64)
+            self._update(phi[0], (advice - own[0]) / COMMAND_SCALE)
+        command = own[0] + COMMAND_SCALE * (phi[0] @ self.theta)
         if shown:
-            command = (1 - self.follow_weight) * predicted + self.follow_weight * self.advice.current_advice
-        command = np.clip(command, _LOW, _HIGH).astype(np.float32)
-        return command, ApprenticeState(own_state, history)
+            command = (1 - self.follow_weight) * command + self.follow_weight * self.advice.current_advice
+        return np.clip(command, _LOW, _HIGH).astype(np.float32), state
