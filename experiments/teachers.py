@@ -49,9 +49,9 @@ from agents.teaching.advice import Advisor
 from agents.teaching.apprentice import APPRENTICE_PARAMS, Apprentice
 from agents.teaching.coach import LEARNED_FRACTION, Coach
 from agents.teaching.loop import EpisodeOutcome, schedule, teach
-from agents.teaching.profile import TeacherProfile, mean_p, teacher_profile
+from agents.teaching.profile import mean_p, teacher_profile
 from agents.teaching.runs import episode_of
-from agents.teaching.teachers import Teacher, load_teacher
+from agents.teaching.teachers import load_teacher
 from hcs_gym.evaluation import evaluate
 from hcs_gym.recording import DriverInfo, EpisodeRun, load
 from hcs_gym.recording.recorder import random_road_options
@@ -61,6 +61,8 @@ ROAD_SEED = 1000
 EVAL_ROAD_SEED = 5000
 ROAD_LENGTH_M = 2000.0
 SPEED_MPS = 20.0
+MIN_MEAN_SPEED_MPS = 10.0
+"""The time limit of every episode: the road at this mean speed (a crawling car ends as time_limit)."""
 SHORT_SAMPLES = 600
 """The poor teacher's training samples (12 s of one demonstration)."""
 COMPLETION_TARGET = 0.9
@@ -119,17 +121,19 @@ def teacher_file(name: str, out: Path) -> Path:
     return agent.save(path)
 
 
-def own_p(teacher: Teacher, profile: TeacherProfile, seeds: list[int]) -> dict[int, float]:
+def own_p(path: Path, seeds: list[int], road_length_m: float) -> dict[int, float]:
     """The teacher's own mean p on each road (it drives the road alone, from the apprentices' speed)."""
     import gymnasium as gym
 
     import hcs_gym
 
-    env = gym.make(hcs_gym.ENV_ID, speed_mps=SPEED_MPS)
+    teacher = load_teacher(path)
+    profile = teacher_profile(teacher, path.parent)
+    env = gym.make(hcs_gym.ENV_ID, **env_kwargs(road_length_m))
     values = {}
     try:
         for seed in sorted(set(seeds)):
-            run = EpisodeRun(env, teacher.policy, random_road_options(seed, ROAD_LENGTH_M), reset_seed=seed)
+            run = EpisodeRun(env, teacher.policy, random_road_options(seed, road_length_m), reset_seed=seed)
             run.play()
             episode = episode_of(run, DriverInfo(teacher.name, "model"))
             values[seed] = mean_p(profile.reference, [episode], profile.window_symbols)
@@ -138,11 +142,21 @@ def own_p(teacher: Teacher, profile: TeacherProfile, seeds: list[int]) -> dict[i
     return values
 
 
-def alone(apprentice: Apprentice, eval_roads: list[Any]) -> dict[str, float]:
+def env_kwargs(road_length_m: float) -> dict[str, float]:
+    """Start speed and time limit of every episode of the experiment."""
+    return {"speed_mps": SPEED_MPS, "time_limit_s": road_length_m / MIN_MEAN_SPEED_MPS}
+
+
+def evaluate_kwargs(road_length_m: float) -> dict[str, Any]:
+    """:func:`hcs_gym.evaluation.evaluate`'s start speed and env arguments of the experiment."""
+    kwargs = env_kwargs(road_length_m)
+    return {"speed_mps": kwargs.pop("speed_mps"), "env_kwargs": kwargs}
+
+
+def alone(apprentice: Apprentice, eval_roads: list[Any], road_length_m: float) -> dict[str, float]:
     """Completion and mean skill criteria of the apprentice's prediction alone on the unseen roads."""
-    table = evaluate(
-        apprentice.frozen(), eval_roads, seeds=(0,), n_jobs=1, progress=False, speed_mps=SPEED_MPS
-    )
+    kwargs = evaluate_kwargs(road_length_m)
+    table = evaluate(apprentice.frozen(), eval_roads, seeds=(0,), n_jobs=1, progress=False, **kwargs)
     result = {"completion": float(table.completion_rate)}
     for name in CRITERIA:
         values = np.asarray(table[name], dtype=float)
@@ -151,8 +165,10 @@ def alone(apprentice: Apprentice, eval_roads: list[Any]) -> dict[str, float]:
 
 
 def run_pair(job: tuple[str, str | None, dict[str, Path], dict[str, Any]]) -> dict[str, Any]:
-    """Teach one apprentice with one teacher (None: no teacher); everything the tables need."""
+    """Teach one apprentice with one teacher (None: no teacher); everything the tables need.
+    ``settings``: episodes, on, eval (roads), length (m) and teacher_p (teacher -> road seed -> p)."""
     apprentice_name, teacher_name, files, settings = job
+    length = settings["length"]
     start = time.perf_counter()
     measured_by = teacher_name or "stan"
     teacher = load_teacher(files[measured_by])
@@ -168,13 +184,13 @@ def run_pair(job: tuple[str, str | None, dict[str, Path], dict[str, Any]]) -> di
     outcomes: list[EpisodeOutcome] = []
     checkpoints: list[tuple[int, dict[str, float]]] = []
     for episode, (seed, on) in enumerate(zip(seeds, flags, strict=True)):
-        outcomes += teach(apprentice, coach, [seed], [on], road_length_m=ROAD_LENGTH_M, speed_mps=SPEED_MPS)
+        outcomes += teach(apprentice, coach, [seed], [on], road_length_m=length, **env_kwargs(length))
         if not scheduled[episode] or episode == len(seeds) - 1:
             if teacher_name is None and checkpoints:  # no advice: theta stays 0, the same law every time
                 checkpoints.append((episode + 1, checkpoints[-1][1]))
             else:
-                checkpoints.append((episode + 1, alone(apprentice, eval_roads)))
-    teacher_p = own_p(teacher, profile, seeds)
+                checkpoints.append((episode + 1, alone(apprentice, eval_roads, length)))
+    teacher_p = settings["teacher_p"][measured_by]
     return {
         "apprentice": apprentice_name,
         "teacher": teacher_name or "none",
@@ -183,7 +199,7 @@ def run_pair(job: tuple[str, str | None, dict[str, Path], dict[str, Any]]) -> di
                 "seed": o.road_seed,
                 "on": o.advice_on,
                 "completed": o.completed,
-                "fraction": o.criteria["distance_m"] / ROAD_LENGTH_M,
+                "fraction": o.criteria["distance_m"] / length,
                 "p": o.p_mean,
                 "relative_p": o.p_mean / teacher_p[o.road_seed] if teacher_p[o.road_seed] > 0 else math.nan,
             }
@@ -195,11 +211,12 @@ def run_pair(job: tuple[str, str | None, dict[str, Path], dict[str, Any]]) -> di
     }
 
 
-def teacher_criteria(name: str, files: dict[str, Path], n_roads: int) -> dict[str, float]:
+def teacher_criteria(path: Path, n_roads: int, road_length_m: float) -> dict[str, float]:
     """The teacher's own completion and skill criteria on the unseen roads."""
-    teacher = load_teacher(files[name])
-    roads = [random_road_options(EVAL_ROAD_SEED + i, ROAD_LENGTH_M)["road"] for i in range(n_roads)]
-    table = evaluate(teacher.policy, roads, seeds=(0,), n_jobs=1, progress=False, speed_mps=SPEED_MPS)
+    teacher = load_teacher(path)
+    roads = [random_road_options(EVAL_ROAD_SEED + i, road_length_m)["road"] for i in range(n_roads)]
+    kwargs = evaluate_kwargs(road_length_m)
+    table = evaluate(teacher.policy, roads, seeds=(0,), n_jobs=1, progress=False, **kwargs)
     result = {"completion": float(table.completion_rate)}
     for criterion in CRITERIA:
         values = np.asarray(table[criterion], dtype=float)
@@ -295,9 +312,10 @@ def _cell(value: Any, digits: int = 2) -> str:
 def main() -> int:
     parser = script_parser(__doc__)
     parser.add_argument("--teachers", nargs="+", default=["stan", "tom", "short"])
-    parser.add_argument("--episodes", type=int, default=12)
+    parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--on", type=int, default=3, help="advice-on episodes before each off one")
-    parser.add_argument("--eval-roads", type=int, default=8)
+    parser.add_argument("--eval-roads", type=int, default=6)
+    parser.add_argument("--road-length", type=float, default=ROAD_LENGTH_M, help="m, every road")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--plots", type=Path, default=Path("docs/teaching"), help="where the PNGs go")
     add_out_argument(parser, "runs/teachers", "where the teachers' models and profiles are kept")
@@ -310,11 +328,38 @@ def main() -> int:
     for path in files.values():
         teacher_profile(load_teacher(path), path.parent)  # fitted once, saved beside the model
     presets = [name for name in args.teachers if name != "short"]
-    settings = {"episodes": args.episodes, "on": args.on, "eval": args.eval_roads}
-    jobs = [(a, t, files, settings) for a in ("learner", "learner-b") for t in [*args.teachers, None]]
-    jobs += [("follower", t, files, settings) for t in presets]
+    seeds, _ = schedule(args.episodes, args.on, ROAD_SEED)
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        names = list(files)
+        measured = pool.map(
+            own_p, [files[n] for n in names], [seeds] * len(names), [args.road_length] * len(names)
+        )
+        teacher_p = dict(zip(names, measured, strict=True))
+        settings = {
+            "episodes": args.episodes,
+            "on": args.on,
+            "eval": args.eval_roads,
+            "length": args.road_length,
+            "teacher_p": teacher_p,
+        }
+        jobs = [("learner", t, files, settings) for t in [*args.teachers, None]]
+        jobs += [
+            ("learner-b", t, files, settings) for t in [presets[0], *args.teachers[len(presets) :], None]
+        ]
+        jobs += [("follower", presets[0], files, settings)]
         results = list(pool.map(run_pair, jobs))
+        own = dict(
+            zip(
+                args.teachers,
+                pool.map(
+                    teacher_criteria,
+                    [files[n] for n in args.teachers],
+                    [args.eval_roads] * len(args.teachers),
+                    [args.road_length] * len(args.teachers),
+                ),
+                strict=True,
+            )
+        )
     rows = []
     summaries = {}
     for result in results:
@@ -355,7 +400,7 @@ def main() -> int:
     ]
     print(
         f"\nTeaching: {args.episodes} episodes, advice on {args.on} then off 1; alone = {args.eval_roads} "
-        f"unseen 2 km roads after training\n"
+        f"unseen roads after training; every road {args.road_length:g} m\n"
     )
     print(markdown_table(rows, columns, "ll" + "r" * (len(columns) - 2)))
     good = [
@@ -367,7 +412,6 @@ def main() -> int:
         )
     ]
     bad = [t for t in args.teachers if t not in good]
-    own = {name: teacher_criteria(name, files, args.eval_roads) for name in args.teachers}
     print(
         "\nThe teachers alone on the same unseen roads (good: their learner reached learned and 90 % alone)\n"
     )

@@ -256,3 +256,24 @@ def test_the_commands_names_match_the_teaching_modules() -> None:
     from agents.teaching import advice, profile
 
     assert teach.BLEND_NAMES == advice.BLENDS and teach.WINDOW_SYMBOLS == profile.WINDOW_SYMBOLS
+
+
+def test_a_policy_for_another_observation_layout_is_refused_by_the_probe() -> None:
+    from agents.teaching.teachers import _probe
+
+    class Other:
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):
+            if np.shape(observation) != (40,):
+                raise ValueError(f"observation must have shape (40,), got {np.shape(observation)}")
+            return np.zeros(2), None
+
+    class Wide:
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):
+            return np.zeros(3), None
+
+    with pytest.raises(
+        ValueError, match=r"made for another observation layout \(observation must have shape"
+    ):
+        _probe(Other())
+    with pytest.raises(ValueError, match=r"gives commands of shape \(3,\)"):
+        _probe(Wide())

@@ -26,6 +26,7 @@ from agents.teaching.coach import Coach
 from agents.teaching.runs import episode_of
 from hcs_gym.evaluation import skill_criteria
 from hcs_gym.evaluation.trajectory import Trajectory
+from hcs_gym.layout import DEFAULT_TIME_LIMIT_S
 from hcs_gym.recording import DriverInfo, EpisodeRun
 from hcs_gym.recording.recorder import random_road_options
 
@@ -63,10 +64,11 @@ def teach(
     *,
     road_length_m: float = 2000.0,
     speed_mps: float = 20.0,
+    time_limit_s: float = DEFAULT_TIME_LIMIT_S,
 ) -> list[EpisodeOutcome]:
     """One episode of ``apprentice`` (which reads ``coach``'s advice) per road seed, the advice shown
     where ``advice`` says (never: the no-teacher baseline, p still measured against the teacher)."""
-    env = gym.make(hcs_gym.ENV_ID, speed_mps=speed_mps)
+    env = gym.make(hcs_gym.ENV_ID, speed_mps=speed_mps, time_limit_s=time_limit_s)
     driver = DriverInfo("apprentice", "scripted")
     outcomes = []
     try:
