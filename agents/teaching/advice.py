@@ -12,13 +12,14 @@ delay see the apprentice's states and commands). Several teachers are combined b
 
 :meth:`Advisor.path` is the teacher's path: a scratch copy of the env (``copy.deepcopy`` of the
 unwrapped env: the same road, car state and step count) and of the teachers' states, driven
-``horizon_s`` (default 2 s) further under the advice alone, from the current state.
+``horizon_s`` (default 2 s) further under the advice alone, from the current state;
+:meth:`Advisor.path_steps` computes it a step at a time, so a window can spread it over its frames.
 """
 
 from __future__ import annotations
 
 import copy
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -90,9 +91,10 @@ class Advisor:
         self.last = self._combine(commands, observation[COMMAND_SLICE].astype(np.float64), None)
         return self.last
 
-    def path(self, env: Any, horizon_s: float = PATH_HORIZON_S) -> np.ndarray:
-        """World points (K, 2) of the car driven on from its current state under the advice for
-        ``horizon_s`` s, in a scratch copy of ``env`` (module docstring); starts at the car's position."""
+    def path_steps(self, env: Any, horizon_s: float = PATH_HORIZON_S) -> Iterator[np.ndarray | None]:
+        """The teacher's path computed a step at a time: yields None after each simulated step and,
+        last, the world points (K, 2) of the car driven on from its current state under the advice for
+        ``horizon_s`` s, in a scratch copy of ``env`` (module docstring); the path starts at the car."""
         if self.last is None:
             raise ValueError("path: no advice yet (call advise first)")
         scratch = copy.deepcopy(env.unwrapped)
@@ -106,4 +108,10 @@ class Advisor:
             if terminated or truncated:
                 break
             command = self._combine(self._commands(observation, states, False), None, chosen).command
-        return np.array(points)
+            yield None
+        yield np.array(points)
+
+    def path(self, env: Any, horizon_s: float = PATH_HORIZON_S) -> np.ndarray:
+        """The whole teacher's path at once (:meth:`path_steps`)."""
+        *_, points = self.path_steps(env, horizon_s)
+        return points

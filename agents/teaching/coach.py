@@ -16,14 +16,14 @@ The advice key (H, :attr:`~hcs_gym.recording.keymap.Action.ADVICE`) switches the
 each switch is logged with its step and kept in the run's ``teaching`` record. The advice is still
 computed and recorded while it is off (only not shown), so an episode shows what the teacher would
 have said. On the HUD: the teachers, advice on/off, p and its "learned" level
-(:data:`LEARNED_FRACTION` x the teacher's own p), ghost markers, the teacher's path (redrawn every
-:data:`PATH_PERIOD_STEPS` steps: 10 Hz at 50 Hz), the novelty warning and the p plot.
+(:data:`LEARNED_FRACTION` x the teacher's own p), ghost markers, the teacher's path (from the state
+of 5 frames before, redrawn at 10 Hz: :data:`PATH_STEPS_PER_FRAME`), the novelty warning and the p plot.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -40,8 +40,9 @@ from hcs_gym.similarity import LearningMonitor
 
 LEARNED_FRACTION = 0.8
 """The apprentice has "learned" once p >= this fraction of the teacher's own p."""
-PATH_PERIOD_STEPS = 5
-"""Steps between redraws of the teacher's path (10 Hz at 0.02 s steps)."""
+PATH_STEPS_PER_FRAME = 20
+"""Simulated steps of the teacher's path computed per frame: its 100 steps (2 s) take 5 frames, so the
+path is redrawn at 10 Hz at 50 frames/s, its cost spread over the frames."""
 PLOT_VALUES = 60
 """p values in the HUD plot (the last 60 symbols, 9.6 s)."""
 FAR_TEXT = "far from the teacher's experience — its advice may be poor"
@@ -70,7 +71,7 @@ class Coach:
         self.switches: list[tuple[int, bool]] = []
         self._novelty_buffer = profile.novelty.new_buffer()
         self._path: np.ndarray | None = None
-        self._path_step = -PATH_PERIOD_STEPS
+        self._path_steps: Iterator[np.ndarray | None] | None = None
         self._far_steps = 0
 
     @property
@@ -86,7 +87,7 @@ class Coach:
         self.p = float("nan")
         self.switches = []
         self._novelty_buffer = self.profile.novelty.new_buffer()
-        self._path, self._path_step, self._far_steps = None, -PATH_PERIOD_STEPS, 0
+        self._path, self._path_steps, self._far_steps = None, None, 0
         self._annotate(run)
 
     def after_step(self, run: EpisodeRun) -> None:
@@ -123,8 +124,8 @@ class Coach:
             f"TEACHER {names}{blend}   advice {state}   {p_text} (learned at {self.learned_p:.3f}){learned}"
         )
         shown = driving and self.advice_on
-        if shown and self.show_path and self._run.n_steps - self._path_step >= PATH_PERIOD_STEPS:
-            self._path, self._path_step = self.advisor.path(self._run.env), self._run.n_steps
+        if shown and self.show_path:
+            self._advance_path()
         if self.tone is not None:
             applied = self._applied_steer()
             self.tone.update(None if not shown or applied is None else self.current_advice[0] - applied)
@@ -167,6 +168,16 @@ class Coach:
         info[ADVICE_ON_INFO] = self.advice_on
         info[LEARNING_P_INFO] = self.p
         self._run = run
+
+    def _advance_path(self) -> None:
+        """A few more steps of the path being computed; a finished one is shown, the next one begun."""
+        if self._path_steps is None:
+            self._path_steps = self.advisor.path_steps(self._run.env)
+        for _ in range(PATH_STEPS_PER_FRAME):
+            points = next(self._path_steps)
+            if points is not None:
+                self._path, self._path_steps = points, None
+                return
 
     def _applied_steer(self) -> float | None:
         return float(self._run.actions[-1][0]) if self._run.actions else None
