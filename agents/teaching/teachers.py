@@ -132,7 +132,7 @@ def load_teacher(spec: str | Path) -> Teacher:
         message = str(error)
         shown = message if message.startswith(text) else f"{text}: {message}"
         raise ValueError(f"teacher {shown}") from None
-    name = path.parent.name if path.is_dir() or path.name.startswith("policy") else path.stem
+    name = path.name if path.is_dir() else path.parent.name if path.name == RL_POLICY_FILE else path.stem
     return Teacher(name or text, kind, policy, text, representation)
 
 

@@ -11,6 +11,7 @@
 * :mod:`~hcs_gym.recording.keyboard` — keyboard/gamepad → command, as pure functions.
 * :mod:`~hcs_gym.recording.keymap` — the one key map of every window (drive, replay, rollout).
 * :mod:`~hcs_gym.recording.session` — a person driving in the window (``hcs-gym drive``).
+* :mod:`~hcs_gym.recording.companion` — the hooks that ride along a session (``hcs-gym teach``).
 * :mod:`~hcs_gym.recording.log_import` — :func:`import_log`: another simulator's log as a
   commands-only dataset (``hcs-gym import-log``).
 
