@@ -13,12 +13,14 @@ and ``follower`` (the default law, follow-only: no updates). Every learner is ta
 teacher and by none (the baseline: the advice never shown, p still measured against stan's
 lambda_Gamma); the follower by the preset teachers.
 
-Schedule (:func:`agents.teaching.loop.schedule`): ``--episodes`` 2 km roads from seed 1000, the
-advice on for ``--on`` episodes then off for one (on the road of the episode before), from 20 m/s.
-p of eq. (39) over windows of 50 symbols, each episode's mean; the teacher's own p on the same road
-(the teacher driving it alone) makes it relative: "learned" = p >= 0.8 x the teacher's own p. After
-every advice-off episode the apprentice's prediction alone (theta frozen, no advice) drives
-``--eval-roads`` unseen 2 km roads (from seed 5000): its completion and skill criteria.
+Schedule (:func:`agents.teaching.loop.schedule`): ``--episodes`` roads of ``--road-length`` (1 km)
+from seed 1000, the advice on for ``--on`` episodes then off for one (on the road of the episode
+before), from 20 m/s, each at most road length / 12.5 m/s long (a car that crawls ends as
+time_limit). p of eq. (39) over windows of 50 symbols, each episode's mean; the teacher's own p on
+the same road (the teacher driving it alone) makes it relative: "learned" = p >= 0.8 x the teacher's
+own p. After every advice-off episode the apprentice's prediction alone (theta frozen, no advice)
+drives ``--eval-roads`` unseen roads of the same length (from seed 5000): its completion and skill
+criteria.
 
 Reported per pair: episodes until "learned" (first advice-on episode at >= 0.8 x the teacher's p),
 until it completes a road with the advice off, until >= 90 % completion alone on the unseen roads;
@@ -29,7 +31,7 @@ unseen roads, and which criteria separate the good teachers (their learner reach
 "learned" and keeps >= 0.9 of its p when the advice is off, the follower loses > 30 %; the good
 teacher brings the learner to >= 90 % completion in fewer episodes than no teacher.
 
-    .venv/bin/python experiments/teachers.py [--episodes 12] [--on 3] [--eval-roads 8] [--jobs 2]
+    .venv/bin/python experiments/teachers.py [--episodes 8] [--on 3] [--eval-roads 4] [--road-length 1000] [--jobs 2]
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -59,9 +61,9 @@ from hcs_gym.reporting import add_out_argument, machine_line, markdown_table, sc
 
 ROAD_SEED = 1000
 EVAL_ROAD_SEED = 5000
-ROAD_LENGTH_M = 2000.0
+ROAD_LENGTH_M = 1000.0
 SPEED_MPS = 20.0
-MIN_MEAN_SPEED_MPS = 10.0
+MIN_MEAN_SPEED_MPS = 12.5
 """The time limit of every episode: the road at this mean speed (a crawling car ends as time_limit)."""
 SHORT_SAMPLES = 600
 """The poor teacher's training samples (12 s of one demonstration)."""
@@ -314,7 +316,7 @@ def main() -> int:
     parser.add_argument("--teachers", nargs="+", default=["stan", "tom", "short"])
     parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--on", type=int, default=3, help="advice-on episodes before each off one")
-    parser.add_argument("--eval-roads", type=int, default=6)
+    parser.add_argument("--eval-roads", type=int, default=4)
     parser.add_argument("--road-length", type=float, default=ROAD_LENGTH_M, help="m, every road")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--plots", type=Path, default=Path("docs/teaching"), help="where the PNGs go")
@@ -347,7 +349,18 @@ def main() -> int:
             ("learner-b", t, files, settings) for t in [presets[0], *args.teachers[len(presets) :], None]
         ]
         jobs += [("follower", presets[0], files, settings)]
-        results = list(pool.map(run_pair, jobs))
+        futures = {pool.submit(run_pair, job): k for k, job in enumerate(jobs)}
+        done: dict[int, dict[str, Any]] = {}
+        for future in as_completed(futures):
+            result = done[futures[future]] = future.result()
+            s = summarise(result)
+            print(
+                f"done: {result['apprentice']} / {result['teacher']}: learned {_cell(s['learned'])}, "
+                f"p off/on {_cell(s['last_ratio'])}, 90 % alone {_cell(s['ninety'])}, "
+                f"alone {s['final']['completion']:.0%} ({result['seconds']:.0f} s)",
+                flush=True,
+            )
+        results = [done[k] for k in range(len(jobs))]
         own = dict(
             zip(
                 args.teachers,
