@@ -31,7 +31,7 @@ unseen roads, and which criteria separate the good teachers (their learner reach
 "learned" and keeps >= 0.9 of its p when the advice is off, the follower loses > 30 %; the good
 teacher brings the learner to >= 90 % completion in fewer episodes than no teacher.
 
-    .venv/bin/python experiments/teachers.py [--episodes 8] [--on 3] [--eval-roads 4] [--road-length 1000] [--jobs 2]
+    .venv/bin/python experiments/teachers.py [--episodes 8] [--on 3] [--eval-roads 4] [--jobs 2]
 """
 
 from __future__ import annotations
