@@ -26,10 +26,11 @@ Reported per pair: episodes until "learned" (first advice-on episode at >= 0.8 x
 until it completes a road with the advice off, until >= 90 % completion alone on the unseen roads;
 the ratio p(advice off) / p(advice on, same road) at the first and the last switch-off; completion
 and skill criteria alone after training. Per teacher: its own completion and skill criteria on the
-unseen roads, and which criteria separate the good teachers (their learner reached "learned" and
->= 90 % completion alone) from the bad. Figures to reach: with a good teacher the learner reaches
-"learned" and keeps >= 0.9 of its p when the advice is off, the follower loses > 30 %; the good
-teacher brings the learner to >= 90 % completion in fewer episodes than no teacher.
+unseen roads, and which criteria separate the good teachers (their learner reached "learned" and,
+alone, completes :data:`GOOD_GAIN` = 50 points more of the unseen roads than the untaught one) from
+the bad. Figures to reach: with a good teacher the learner reaches "learned" and keeps >= 0.9 of its
+p when the advice is off, the follower loses > 30 %; the good teacher brings the learner to >= 90 %
+completion in fewer episodes than no teacher.
 
     .venv/bin/python experiments/teachers.py [--episodes 8] [--on 3] [--eval-roads 4] [--jobs 2]
 """
@@ -68,6 +69,9 @@ MIN_MEAN_SPEED_MPS = 12.5
 SHORT_SAMPLES = 600
 """The poor teacher's training samples (12 s of one demonstration)."""
 COMPLETION_TARGET = 0.9
+GOOD_GAIN = 0.5
+"""A good teacher's learner completes, alone after training, this much more of the unseen roads than the
+apprentice no teacher taught."""
 KEEP_TARGET = 0.9
 """A learner's p with the advice off must stay within 10 % (>= 0.9 x with it)."""
 DROP_TARGET = 0.7
@@ -203,6 +207,7 @@ def run_pair(job: tuple[str, str | None, dict[str, Path], dict[str, Any]]) -> di
                 "completed": o.completed,
                 "fraction": o.criteria["distance_m"] / length,
                 "p": o.p_mean,
+                "p_values": o.p_values,
                 "relative_p": o.p_mean / teacher_p[o.road_seed] if teacher_p[o.road_seed] > 0 else math.nan,
             }
             for o in outcomes
@@ -231,6 +236,14 @@ def first(values: list[bool]) -> int | None:
     return next((i + 1 for i, value in enumerate(values) if value), None)
 
 
+def same_stretch_ratio(on: list[float], off: list[float]) -> float:
+    """Mean p with the advice off over mean p with it on, over the same windows of the same road (an
+    advice-off run that ends early is compared with the same first stretch of the road); NaN when the
+    run with the advice off ended before its first window."""
+    n = min(len(on), len(off))
+    return float(np.mean(off[:n]) / np.mean(on[:n])) if n and np.mean(on[:n]) > 0 else math.nan
+
+
 def summarise(result: dict[str, Any]) -> dict[str, Any]:
     """Episodes to learned / to a completed road alone / to >= 90 % alone, p ratios, final alone."""
     outcomes = result["outcomes"]
@@ -240,9 +253,9 @@ def summarise(result: dict[str, Any]) -> dict[str, Any]:
     completes = first([(not o["on"]) and o["completed"] for o in outcomes])
     ninety = next((k for k, c in result["checkpoints"] if c["completion"] >= COMPLETION_TARGET), None)
     ratios = [
-        outcomes[i]["p"] / outcomes[i - 1]["p"]
+        same_stretch_ratio(outcomes[i - 1]["p_values"], outcomes[i]["p_values"])
         for i in range(1, len(outcomes))
-        if not outcomes[i]["on"] and outcomes[i - 1]["on"] and outcomes[i - 1]["p"] > 0
+        if not outcomes[i]["on"] and outcomes[i - 1]["on"]
     ]
     return {
         "learned": learned,
@@ -416,17 +429,17 @@ def main() -> int:
         f"unseen roads after training; every road {args.road_length:g} m\n"
     )
     print(markdown_table(rows, columns, "ll" + "r" * (len(columns) - 2)))
+    baseline = summaries[("learner", "none")]["final"]["completion"]
     good = [
         t
         for t in args.teachers
-        if (
-            summaries[("learner", t)]["learned"] is not None
-            and summaries[("learner", t)]["ninety"] is not None
-        )
+        if summaries[("learner", t)]["learned"] is not None
+        and summaries[("learner", t)]["final"]["completion"] >= baseline + GOOD_GAIN
     ]
     bad = [t for t in args.teachers if t not in good]
     print(
-        "\nThe teachers alone on the same unseen roads (good: their learner reached learned and 90 % alone)\n"
+        "\nThe teachers alone on the same unseen roads (good: their learner reached learned and, alone, "
+        f"completes >= {baseline + GOOD_GAIN:.0%} of them)\n"
     )
     teacher_rows = [
         [
