@@ -215,7 +215,7 @@ def test_a_tone_on_a_dummy_audio_driver_does_not_fail(monkeypatch) -> None:
     assert AdviceTone.pitch_hz(0.001) == 0.0 and AdviceTone.pitch_hz(0.05) > AdviceTone.pitch_hz(-0.05) > 0
 
 
-def test_older_recordings_load_without_a_teaching_record_and_p_may_be_nan_but_not_inf(tmp_path) -> None:
+def test_version_3_metadata_loads_without_a_teaching_record() -> None:
     document = json.loads(
         EpisodeMetadata(
             "pat",

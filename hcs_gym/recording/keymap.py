@@ -3,8 +3,8 @@
 :data:`KEY_MAP` names each :class:`Action` and its keys; :class:`KeyInput` reads pygame's event queue
 through it, and :func:`key_help` writes the on-screen key help from it, so a key is changed in one
 place for every window. Each window answers the actions it lists (:data:`DRIVE_ACTIONS`,
-:data:`VIEWER_ACTIONS`); the map also reserves keys for actions no window takes yet (advice on/off),
-so a later window cannot give those keys another meaning.
+:data:`VIEWER_ACTIONS`, and the advice on/off key of ``hcs-gym teach``, which its session companion
+adds), so no window can give a key another meaning.
 
 Closing the window (its close button, the window manager) always means :attr:`Action.QUIT`.
 :class:`KeyInput` keeps its own set of held keys, so posted events drive it exactly like real ones
