@@ -241,6 +241,22 @@ def add_quiet_argument(parser: argparse.ArgumentParser, what: str = "progress ba
     parser.add_argument("--quiet", action="store_true", help=f"no {what}")
 
 
+def add_ray_address_argument(
+    parser: argparse.ArgumentParser, default_help: str = "a local Ray instance of all cores"
+) -> None:
+    """``--ray-address ADDRESS``: where the command's Ray tasks run (hcs_gym.distributed.ray_session):
+    ``local`` a local instance, ``auto`` the cluster ``ray start`` runs on this machine, ``host:6379``
+    or ``ray://host:10001`` that cluster; absent (None): ``default_help`` says what the command does."""
+    parser.add_argument(
+        "--ray-address",
+        default=None,
+        metavar="ADDRESS",
+        help="run the independent jobs as Ray tasks: 'local' (a local instance), 'auto' (the cluster "
+        "`ray start` runs here), HOST:6379 or ray://HOST:10001 (a cluster); absent: "
+        f"{default_help} (docs/distributed.md)",
+    )
+
+
 def add_seed_argument(parser: argparse.ArgumentParser, help: str) -> None:
     """``--seed S`` (an int, default 0)."""
     parser.add_argument("--seed", type=SEED, default=0, metavar="S", help=help)

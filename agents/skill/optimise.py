@@ -1,0 +1,216 @@
+"""SPSA over an HCS model's weights for a skill index J (the article's "Future Work", eq. 38).
+
+theta = the model's weights (:mod:`agents.skill.weights`), each a real
+:class:`~agents.spsa.Parameter` searched in its own step (5 % of its magnitude by default) within
+``bound_steps`` steps of its trained value. :class:`agents.spsa.SPSA` maximises
+
+    y(theta) = -(J(theta) + |J_0| x SPEED_PENALTY x max(0, speed_ratio - v(theta) / v_0))
+
+measured on the training roads: J of the model with weights theta (:mod:`agents.skill.index`),
+J_0 and v_0 the original model's J and mean speed there, v(theta) the mean of the episodes' average
+speeds. The speed term is the guard that driving slower cannot buy the gain: each per cent of mean
+speed below ``speed_ratio`` (95 %) of the original's costs :data:`SPEED_PENALTY` per cent of J_0,
+more than any per cent of speed saves in energy (drag grows with v^2). Every iteration drives its
+2 q perturbed models together (:func:`agents.skill.rollouts.drive_models`: one vector env, or Ray
+tasks); a model whose J is NaN, or whose Ray task failed, is a failed evaluation - SPSA drops its
+pair and the iteration goes on.
+
+Training roads: :data:`N_TRAINING_ROADS` random roads of :data:`TRAINING_ROAD_LENGTH_M` from seed
+:data:`TRAINING_ROAD_SEED` (6000 on) - never the unseen test roads 5000-5019 of the stability gate,
+on which the result is judged. The returned model is the better, on the training roads, of the best
+evaluated point and the final iterate; it is the original itself when neither beats it. Its
+training summary gets an ``optimisation`` entry recording where it came from.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from agents.imitation.hcs import HCSAgent
+from agents.skill.gate import completion, random_roads
+from agents.skill.index import SkillIndex
+from agents.skill.rollouts import EpisodeSpec, drive_models, episodes_on
+from agents.skill.weights import RELATIVE_STEP, weight_names, weight_steps, weight_vector, with_weights
+from agents.spsa import SPSA, Parameter, SPSAResult
+from hcs_gym.checks import check_positive_int
+
+TRAINING_ROAD_SEED = 6000
+N_TRAINING_ROADS = 10
+TRAINING_ROAD_LENGTH_M = 1000.0
+SPEED_RATIO = 0.95
+"""The optimised model's mean speed must stay >= this share of the original's (on unseen roads)."""
+SPEED_MARGIN = 0.02
+"""The guard on the few training roads asks this much more (module docstring)."""
+SPEED_PENALTY = 10.0
+"""Per unit of speed shortfall (as a share of v_0), this many times |J_0| is added to J."""
+BOUND_STEPS = 40.0
+"""Each weight stays within this many steps of its trained value (2 x its magnitude by default)."""
+PERTURBATION = 0.3
+"""SPSA's c: the perturbation at k = 0, in weight steps."""
+FIRST_STEP = 0.3
+"""SPSA's calibrated first step of the largest component, in weight steps (at most twice this later)."""
+SCOPES = ("all", "output")
+"""Which weights theta holds: all of them, or the output weights only (the linear read-out)."""
+DEFAULT_Q = 2
+"""Gradient estimates per iteration (2 q = 4 perturbed models driven together)."""
+
+
+def training_roads(
+    count: int = N_TRAINING_ROADS, seed: int = TRAINING_ROAD_SEED, length_m: float = TRAINING_ROAD_LENGTH_M
+) -> list[dict[str, Any]]:
+    """The training roads (module docstring)."""
+    return random_roads(seed, check_positive_int(count, "training roads"), length_m)
+
+
+def mean_speed(rows: Sequence[Mapping[str, Any]]) -> float:
+    """Mean of the episodes' average speeds (progress / time), m/s."""
+    return float(np.mean([row["average_speed_mps"] for row in rows])) if rows else math.nan
+
+
+@dataclass(frozen=True)
+class Measure:
+    """What one model scored on the training roads: J, the mean speed (m/s), the completion share and
+    the objective y SPSA maximises (None: a failed evaluation)."""
+
+    J: float
+    speed_mps: float
+    completion: float
+    objective: float | None
+
+
+@dataclass
+class SkillObjective:
+    """y(theta) of the module docstring for a batch of SPSA points (call it with the points)."""
+
+    agent: HCSAgent
+    index: SkillIndex
+    episodes: Sequence[EpisodeSpec]
+    reference_J: float = math.nan
+    reference_speed_mps: float = math.nan
+    speed_ratio: float = SPEED_RATIO
+    use_ray: bool = False
+    env_kwargs: Mapping[str, Any] | None = None
+    scope: str = "all"
+    measures: list[Measure] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if self.scope not in SCOPES:
+            raise ValueError(f"scope must be one of {SCOPES}, got {self.scope!r}")
+        names = weight_names(self.agent)
+        self.searched = [i for i, n in enumerate(names) if self.scope == "all" or n.startswith("out")]
+        self.names = [names[i] for i in self.searched]
+        self.base = weight_vector(self.agent)
+
+    def theta(self, point: Mapping[str, float]) -> np.ndarray:
+        """The model's full weight vector at an SPSA point (the weights not searched as trained)."""
+        theta = self.base.copy()
+        theta[self.searched] = [point[name] for name in self.names]
+        return theta
+
+    def measure(self, models: Sequence[HCSAgent]) -> list[Measure]:
+        """Drive ``models`` on the training roads; one :class:`Measure` each (kept in ``measures``)."""
+        measures = []
+        for rows in drive_models(models, self.episodes, self.env_kwargs, use_ray=self.use_ray):
+            if rows is None:
+                measures.append(Measure(math.nan, math.nan, math.nan, None))
+                continue
+            J, speed = self.index(rows), mean_speed(rows)
+            shortfall = max(0.0, self.speed_ratio - speed / self.reference_speed_mps)
+            y = -(J + abs(self.reference_J) * SPEED_PENALTY * shortfall)
+            measures.append(Measure(J, speed, completion(rows), y if math.isfinite(y) else None))
+        self.measures += measures
+        return measures
+
+    def __call__(self, points: Sequence[Mapping[str, float]]) -> list[float | None]:
+        models = [with_weights(self.agent, self.theta(p)) for p in points]
+        return [m.objective for m in self.measure(models)]
+
+
+@dataclass
+class OptimisationResult:
+    """The optimised model, its and the original's :class:`Measure` on the training roads, the SPSA
+    run (every evaluation) and the objective's measures in evaluation order."""
+
+    model: HCSAgent
+    before: Measure
+    after: Measure
+    spsa: SPSAResult
+    measures: list[Measure]
+
+
+def optimise_skill(
+    agent: HCSAgent,
+    index: SkillIndex,
+    *,
+    iterations: int = 30,
+    q: int = DEFAULT_Q,
+    seed: int = 0,
+    roads: Sequence[Any] | None = None,
+    relative_step: float = RELATIVE_STEP,
+    perturbation: float = PERTURBATION,
+    first_step: float = FIRST_STEP,
+    scope: str = "all",
+    speed_ratio: float = SPEED_RATIO + SPEED_MARGIN,
+    use_ray: bool = False,
+    origin: Mapping[str, Any] | None = None,
+    on_iteration: Callable[[int, SPSAResult], None] | None = None,
+) -> OptimisationResult:
+    """Optimise ``agent``'s weights for ``index`` (module docstring); ``agent`` is not changed.
+
+    ``roads``: the training roads (default :func:`training_roads`); ``origin``: fields added to the
+    result's ``training_["optimisation"]`` (the CLI puts the source file and its SHA-256 there).
+    ValueError when the original model's J cannot be measured on the training roads."""
+    episodes = episodes_on(training_roads() if roads is None else list(roads))
+    objective = SkillObjective(agent, index, episodes, speed_ratio=speed_ratio, use_ray=use_ray, scope=scope)
+    before = objective.measure([agent])[0]
+    if not (math.isfinite(before.J) and before.speed_mps > 0):
+        raise ValueError(
+            f"the model's {index.name} index cannot be measured on the training roads (J = {before.J}, "
+            f"mean speed {before.speed_mps} m/s)"
+        )
+    objective.reference_J, objective.reference_speed_mps = before.J, before.speed_mps
+    before = Measure(before.J, before.speed_mps, before.completion, -before.J)
+    theta0, steps = objective.base, weight_steps(agent, relative_step)
+    parameters = [
+        Parameter(name, w - BOUND_STEPS * s, w + BOUND_STEPS * s, step=s)
+        for name, w, s in zip(objective.names, theta0[objective.searched], steps[objective.searched], strict=True)
+    ]
+    spsa = SPSA(iterations=iterations, q=q, c=perturbation, first_step=first_step, max_step=2 * first_step,
+                seed=seed)
+    run = spsa.maximise(objective, parameters, dict(zip(objective.names, theta0[objective.searched], strict=True)), on_iteration)
+    candidates = [(before, agent)]
+    if run.best is not None:
+        best = [m for m in objective.measures if m.objective == run.best_value][0]
+        candidates.append((best, with_weights(agent, objective.theta(run.best))))
+    final = with_weights(agent, objective.theta(run.final))
+    candidates.append((objective.measure([final])[0], final))
+    after, model = max(candidates, key=lambda c: -math.inf if c[0].objective is None else c[0].objective)
+    if model is agent:
+        model = with_weights(agent, theta0)
+    summary = dict(model.training_ or {})
+    summary["optimisation"] = {
+        **(origin or {}),
+        "criterion": index.name,
+        "unit": index.unit,
+        "iterations": int(iterations),
+        "q": int(q),
+        "seed": int(seed),
+        "relative_step": float(relative_step),
+        "scope": scope,
+        "perturbation_steps": float(perturbation),
+        "speed_ratio": float(speed_ratio),
+        "training_roads": [dict(e.road_spec.get("source") or {}) for e in episodes],
+        "J_before": before.J,
+        "J_after": after.J,
+        "mean_speed_before_mps": before.speed_mps,
+        "mean_speed_after_mps": after.speed_mps,
+        "evaluations": run.n_evaluations,
+        "failed_evaluations": run.n_failed,
+    }
+    model.training_ = summary
+    return OptimisationResult(model, before, after, run, list(objective.measures))
