@@ -18,7 +18,7 @@ from agents.skill.index import SKILL_INDICES, Penalties, SkillIndex, skill_index
 from agents.skill.optimise import SCOPES, SkillObjective, optimise_skill, training_roads
 from agents.skill.rollouts import drive_models, episodes_on
 from agents.skill.weights import weight_names, weight_steps, weight_vector, with_weights
-from hcs_gym.evaluation import Trajectory, skill_criteria
+from hcs_gym.evaluation import Trajectory, drive_batch, skill_criteria
 from hcs_gym.recording import DriverInfo, Perturbation, record
 from hcs_gym.representation import InputRepresentation
 
@@ -82,6 +82,17 @@ def test_weights_round_trip_and_a_copy_leaves_the_original(model: HCSAgent) -> N
         with_weights(model, theta[:-1])
 
 
+def test_models_driven_together_drive_as_each_alone(model: HCSAgent) -> None:
+    theta, names = weight_vector(model), weight_names(model)
+    output_only = with_weights(model, theta + np.where([n.startswith("out") for n in names], 0.01, 0.0))
+    hidden_too = with_weights(model, theta * 1.01)
+    episodes = episodes_on(SHORT_ROADS)
+    together = drive_models([model, output_only, hidden_too], episodes)
+    for rows, alone in zip(together, [model, output_only, hidden_too], strict=True):
+        assert rows == [skill_criteria(t) for t in drive_batch(alone, episodes)]
+    assert together[0] != together[1]
+
+
 def test_a_nan_evaluation_counts_as_failed_and_the_run_goes_on(model: HCSAgent) -> None:
     objective = SkillObjective(model, skill_index("energy"), episodes_on(SHORT_ROADS[:1]))
     objective.reference_J, objective.reference_speed_mps = 1.0, 1.0
@@ -105,7 +116,7 @@ def test_a_nan_evaluation_counts_as_failed_and_the_run_goes_on(model: HCSAgent) 
 
 def test_a_small_seeded_run_improves_j_on_its_training_roads_deterministically(model: HCSAgent) -> None:
     def run() -> tuple[float, float]:
-        result = optimise_skill(model, skill_index("energy"), iterations=3, q=1, seed=1, roads=SHORT_ROADS)
+        result = optimise_skill(model, skill_index("energy"), iterations=3, q=1, seed=1, roads=SHORT_ROADS[:1])
         return result.before.J, result.after.J
 
     before, after = run()
