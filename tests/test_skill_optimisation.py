@@ -1,4 +1,4 @@
-"""SPSA skill optimisation (agents.skill): J, failed evaluations, a small run, the model file, the gate, the CLI."""
+"""SPSA skill optimisation (agents.skill): J, failed evaluations, a run, the model file, the gate, the CLI."""
 
 from __future__ import annotations
 
@@ -30,8 +30,16 @@ def model(tmp_path_factory: pytest.TempPathFactory) -> HCSAgent:
     """A small HCS model of stan (one hidden unit) trained on two perturbed 600 m runs."""
     driver = preset("stan", seed=1)
     path = tmp_path_factory.mktemp("rec") / "stan"
-    record(driver, DriverInfo.of(driver, "stan", "scripted"), path, n_episodes=2, road_seed=100,
-           road_length_m=600.0, perturbation=Perturbation(), progress=False)  # fmt: skip
+    record(
+        driver,
+        DriverInfo.of(driver, "stan", "scripted"),
+        path,
+        n_episodes=2,
+        road_seed=100,
+        road_length_m=600.0,
+        perturbation=Perturbation(),
+        progress=False,
+    )
     representation = InputRepresentation(2, 2, tau=1, delay=8)
     return HCSAgent(representation, max_hidden_units=1, n_candidates=2, random_state=0, n_jobs=1).fit(path)
 
@@ -59,7 +67,8 @@ def straight_trajectory(lat_accel_mps2: float, end_reason: str) -> Trajectory:
 def test_energy_index_on_a_closed_form_case() -> None:
     # 200 kJ over 40 m = 5000 kJ/km each; the second episode 1.5 m/s^2 over the 4 m/s^2 limit and off
     # the road: + 200 * 1.5 + 1000
-    rows = [skill_criteria(straight_trajectory(3.0, "road_end")), skill_criteria(straight_trajectory(5.5, "off_road"))]
+    episodes = [straight_trajectory(3.0, "road_end"), straight_trajectory(5.5, "off_road")]
+    rows = [skill_criteria(t) for t in episodes]
     energy = skill_index("energy")
     assert energy(rows) == pytest.approx((5000.0 + 5000.0 + 300.0 + 1000.0) / 2)
     assert skill_index("lane")(rows) == pytest.approx((50.0 + 50.0 + 300.0 + 1000.0) / 2)
@@ -116,7 +125,8 @@ def test_a_nan_evaluation_counts_as_failed_and_the_run_goes_on(model: HCSAgent) 
 
 def test_a_small_seeded_run_improves_j_on_its_training_roads_deterministically(model: HCSAgent) -> None:
     def run() -> tuple[float, float]:
-        result = optimise_skill(model, skill_index("energy"), iterations=3, q=1, seed=1, roads=SHORT_ROADS[:1])
+        energy = skill_index("energy")
+        result = optimise_skill(model, energy, iterations=3, q=1, seed=1, roads=SHORT_ROADS[:1])
         return result.before.J, result.after.J
 
     before, after = run()
@@ -137,8 +147,21 @@ def test_the_cli_writes_a_normal_hcs_model_that_records_its_origin(
 ) -> None:
     source = model.save(tmp_path / "stan.npz")
     out = tmp_path / "out" / "stan-energy.npz"
-    argv = ["optimize", str(source), "--out", str(out), "--iterations", "2", "--training-roads", "1",
-            "--training-road-length", "200", "--seed", "3", "--quiet"]  # fmt: skip
+    argv = [
+        "optimize",
+        str(source),
+        "--out",
+        str(out),
+        "--iterations",
+        "2",
+        "--training-roads",
+        "1",
+        "--training-road-length",
+        "200",
+        "--seed",
+        "3",
+        "--quiet",
+    ]
     assert main(argv) == 0
     printed = capsys.readouterr().out
     assert "2 unseen roads" in printed and str(out) in printed
@@ -192,5 +215,5 @@ def test_a_missing_model_and_the_source_as_output_are_refused(
 
 
 def test_the_names_offered_are_the_libraries_names() -> None:
-    assert optimize_command.SKILL_NAMES == tuple(SKILL_INDICES)
-    assert optimize_command.SCOPE_NAMES == SCOPES
+    assert tuple(SKILL_INDICES) == optimize_command.SKILL_NAMES
+    assert SCOPES == optimize_command.SCOPE_NAMES

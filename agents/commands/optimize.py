@@ -35,12 +35,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help=f"the skill index J to lower: {', '.join(SKILL_NAMES)} (docs/skill-optimisation.md)",
     )
-    parser.add_argument("--out", type=Path, required=True, metavar="MODEL2", help="optimised model file to write")
+    parser.add_argument(
+        "--out", type=Path, required=True, metavar="MODEL2", help="optimised model file to write"
+    )
     parser.add_argument(
         "--iterations", type=int_in(1, MAX_ITERATIONS), default=30, metavar="N", help="SPSA iterations"
     )
     parser.add_argument(
-        "--scope", choices=SCOPE_NAMES, default="output", help="the weights searched: all, or the output layer's"
+        "--scope",
+        choices=SCOPE_NAMES,
+        default="output",
+        help="the weights searched: all, or the output layer's",
     )
     parser.add_argument(
         "--training-roads", type=ROADS, default=10, metavar="N", help="random roads J is measured on"
@@ -49,7 +54,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--training-road-seed", type=SEED, default=6000, metavar="S", help="the first training road's seed"
     )
     parser.add_argument(
-        "--training-road-length", type=ROAD_LENGTH, default=1000.0, metavar="M", help="training road length, m"
+        "--training-road-length",
+        type=ROAD_LENGTH,
+        default=1000.0,
+        metavar="M",
+        help="training road length, m",
     )
     add_ray_address_argument(parser, "every model driven in this process, in one vector env")
     add_seed_argument(parser, "seed of SPSA's perturbations")
@@ -93,12 +102,25 @@ def _optimise(args: argparse.Namespace, agent: Any, index: Any) -> tuple[Any, li
     summary = result.model.training_["optimisation"]
     summary["unseen_J_before"], summary["unseen_J_after"] = index(before), index(after)
     rows = [
-        ["training roads", f"{result.before.J:.4g}", f"{result.after.J:.4g}",
-         f"{result.before.speed_mps:.2f}", f"{result.after.speed_mps:.2f}",
-         f"{result.before.completion:.0%}", f"{result.after.completion:.0%}"],
-        [f"{len(before)} unseen roads", f"{index(before):.4g}", f"{index(after):.4g}", f"{mean_speed(before):.2f}",
-         f"{mean_speed(after):.2f}", f"{completion(before):.0%}", f"{completion(after):.0%}"],
-    ]  # fmt: skip
+        [
+            "training roads",
+            f"{result.before.J:.4g}",
+            f"{result.after.J:.4g}",
+            f"{result.before.speed_mps:.2f}",
+            f"{result.after.speed_mps:.2f}",
+            f"{result.before.completion:.0%}",
+            f"{result.after.completion:.0%}",
+        ],
+        [
+            f"{len(before)} unseen roads",
+            f"{index(before):.4g}",
+            f"{index(after):.4g}",
+            f"{mean_speed(before):.2f}",
+            f"{mean_speed(after):.2f}",
+            f"{completion(before):.0%}",
+            f"{completion(after):.0%}",
+        ],
+    ]
     return result.model, rows
 
 

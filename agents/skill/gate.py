@@ -47,9 +47,10 @@ def check_stable(model: Any, name: str, *, use_ray: bool = False) -> list[dict[s
         raise UnstableModelError(f"{name}: its drive on the test roads failed in the Ray task")
     share = completion(rows)
     if share < STABLE_COMPLETION:
+        last = TEST_ROAD_SEED + N_TEST_ROADS - 1
         raise UnstableModelError(
             f"{name} is not stable enough to optimise: it completes {share:.0%} of the {N_TEST_ROADS} unseen "
-            f"{TEST_ROAD_LENGTH_M / 1000:g} km roads (seeds {TEST_ROAD_SEED}-{TEST_ROAD_SEED + N_TEST_ROADS - 1}), "
-            f"at least {STABLE_COMPLETION:.0%} needed"
+            f"{TEST_ROAD_LENGTH_M / 1000:g} km roads (seeds {TEST_ROAD_SEED}-{last}), at least "
+            f"{STABLE_COMPLETION:.0%} needed"
         )
     return rows

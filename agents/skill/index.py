@@ -108,7 +108,8 @@ DEFAULT_SKILL_INDEX = "energy"
 def register_skill_index(index: SkillIndex) -> SkillIndex:
     """Add ``index`` to :data:`SKILL_INDICES` under its name (ValueError if the name is taken)."""
     if not index.name or index.name in SKILL_INDICES:
-        raise ValueError(f"a skill index needs a new name, got {index.name!r}; taken: {sorted(SKILL_INDICES)}")
+        taken = ", ".join(sorted(SKILL_INDICES))
+        raise ValueError(f"a skill index needs a new name, got {index.name!r}; taken: {taken}")
     SKILL_INDICES[index.name] = index
     return index
 

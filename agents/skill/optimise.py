@@ -90,7 +90,7 @@ class SkillObjective:
     agent: HCSAgent
     index: SkillIndex
     episodes: Sequence[EpisodeSpec]
-    reference_J: float = math.nan
+    reference_J: float = math.nan  # noqa: N815  (J_0 of the module docstring)
     reference_speed_mps: float = math.nan
     speed_ratio: float = SPEED_RATIO
     use_ray: bool = False
@@ -175,17 +175,19 @@ def optimise_skill(
         )
     objective.reference_J, objective.reference_speed_mps = before.J, before.speed_mps
     before = Measure(before.J, before.speed_mps, before.completion, -before.J)
-    theta0, steps = objective.base, weight_steps(agent, relative_step)
+    theta0, steps, searched = objective.base, weight_steps(agent, relative_step), objective.searched
     parameters = [
         Parameter(name, w - BOUND_STEPS * s, w + BOUND_STEPS * s, step=s)
-        for name, w, s in zip(objective.names, theta0[objective.searched], steps[objective.searched], strict=True)
+        for name, w, s in zip(objective.names, theta0[searched], steps[searched], strict=True)
     ]
-    spsa = SPSA(iterations=iterations, q=q, c=perturbation, first_step=first_step, max_step=2 * first_step,
-                seed=seed)
-    run = spsa.maximise(objective, parameters, dict(zip(objective.names, theta0[objective.searched], strict=True)), on_iteration)
+    spsa = SPSA(
+        iterations=iterations, q=q, c=perturbation, first_step=first_step, max_step=2 * first_step, seed=seed
+    )
+    start = dict(zip(objective.names, theta0[objective.searched], strict=True))
+    run = spsa.maximise(objective, parameters, start, on_iteration)
     candidates = [(before, agent)]
     if run.best is not None:
-        best = [m for m in objective.measures if m.objective == run.best_value][0]
+        best = next(m for m in objective.measures if m.objective == run.best_value)
         candidates.append((best, with_weights(agent, objective.theta(run.best))))
     final = with_weights(agent, objective.theta(run.final))
     candidates.append((objective.measure([final])[0], final))

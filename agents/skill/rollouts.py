@@ -46,19 +46,23 @@ class ModelBank:
             raise ValueError("the models of a bank must share one input representation")
         self.schedule = DecisionSchedule(representation)
         self.owners = np.asarray(owners, dtype=np.int64)
-        if self.owners.ndim != 1 or (self.owners.size and (self.owners.min() < 0 or
-                                                            self.owners.max() >= len(self.models))):
-            raise ValueError(f"owners must index the {len(self.models)} models, got {self.owners.tolist()}")  # fmt: skip
+        if self.owners.ndim != 1 or (
+            self.owners.size and (self.owners.min() < 0 or self.owners.max() >= len(self.models))
+        ):
+            raise ValueError(f"owners must index the {len(self.models)} models, got {self.owners.tolist()}")
         self.rows = [np.flatnonzero(self.owners == k) for k in range(len(self.models))]
         regressors = [m._check_fitted() for m in self.models]
         first = regressors[0]
         self.shared_hidden = all(
-            r.input_scaler_ is first.input_scaler_ and r.output_scaler_ is first.output_scaler_
+            r.input_scaler_ is first.input_scaler_
+            and r.output_scaler_ is first.output_scaler_
             and len(r.network_.hidden_weights) == len(first.network_.hidden_weights)
-            and all(np.array_equal(a, b) for a, b in zip(r.network_.hidden_weights,
-                                                         first.network_.hidden_weights, strict=True))
+            and all(
+                np.array_equal(a, b)
+                for a, b in zip(r.network_.hidden_weights, first.network_.hidden_weights, strict=True)
+            )
             for r in regressors
-        )  # fmt: skip
+        )
 
     def _decide(self, X: np.ndarray, owners: np.ndarray) -> np.ndarray:
         """Commands (m, 2) for input vectors X of cars owned by ``owners`` (m,)."""
@@ -88,8 +92,10 @@ class ModelBank:
         del deterministic
         obs = np.asarray(observation, dtype=np.float32)
         if obs.shape != (self.owners.size, OBS_SIZE):
-            raise ValueError(f"the bank drives {self.owners.size} cars: observation must be "
-                             f"({self.owners.size}, {OBS_SIZE}), got {obs.shape}")  # fmt: skip
+            raise ValueError(
+                f"the bank drives {self.owners.size} cars: observation must be "
+                f"({self.owners.size}, {OBS_SIZE}), got {obs.shape}"
+            )
         # the step of this observation in each car's episode, as DecisionSchedule.predict counts it
         steps = np.zeros(self.owners.size, np.int64) if state is None else state.history.steps.copy()
         if episode_start is not None:

@@ -44,9 +44,7 @@ def weight_names(agent: HCSAgent) -> list[str]:
     return names + [f"out{j}.{i}" for j in range(rows) for i in range(columns)]
 
 
-def weight_steps(
-    agent: HCSAgent, relative: float = RELATIVE_STEP, floor: float = STEP_FLOOR
-) -> np.ndarray:
+def weight_steps(agent: HCSAgent, relative: float = RELATIVE_STEP, floor: float = STEP_FLOOR) -> np.ndarray:
     """The search step of every component of theta (module docstring), all > 0."""
     if not (relative > 0 and floor > 0 and np.isfinite(relative) and np.isfinite(floor)):
         raise ValueError(f"relative step and floor must be finite and > 0, got {relative!r}, {floor!r}")
