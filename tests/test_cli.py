@@ -18,6 +18,7 @@ COMMANDS = (
     "drive",
     "import-log",
     "model-me",
+    "optimize",
     "record",
     "replay",
     "rollout",

@@ -31,6 +31,7 @@ COMMANDS: dict[str, tuple[list[str], str, str, tuple[str, ...]]] = {
         "dir",
         ("agents.imitation.hcs.HCSAgent.load", "hcs_gym.recording.record"),
     ),
+    "optimize": (["optimize", "model.npz"], "--out", "file", ("agents.imitation.hcs.HCSAgent.load",)),
     "similarity": (
         ["similarity", "--recordings", "r"],
         "--out",
