@@ -154,8 +154,10 @@ class SPSA:
     """The optimiser's settings (module docstring): ``iterations``, gradient estimates ``q`` per
     iteration, gains ``a`` (None: calibrated), ``c`` (perturbation at k = 0, in parameter steps),
     ``A`` (None: :data:`STABILITY_FRACTION` of the iterations), ``alpha``, ``gamma``, the calibrated
-    ``first_step`` and the per-component ``max_step`` (in parameter steps), and the ``seed`` of the
-    Delta draws."""
+    ``first_step`` and the per-component ``max_step`` (in parameter steps), the ``seed`` of the
+    Delta draws, and ``evaluate_iterate``: evaluate every iterate theta_k beside its pairs (one more
+    point per batch), so ``best`` can be an iterate - for a deterministic objective, where the
+    perturbed points of a high-dimensional theta are mostly worse than the iterate between them."""
 
     iterations: int = 12
     q: int = 1
@@ -167,6 +169,7 @@ class SPSA:
     first_step: float = 1.0
     max_step: float = 2.0
     seed: int = 0
+    evaluate_iterate: bool = False
 
     def __post_init__(self) -> None:
         check_positive_int(self.iterations, "SPSA iterations")
@@ -195,8 +198,9 @@ class SPSA:
         """Maximise ``objective`` over ``parameters`` from ``start`` (a value per parameter name).
 
         The start is evaluated first (with the first iteration's pairs, in one batch); then each
-        iteration evaluates its 2 q points in one call. ``on_iteration(k, result)`` is called after
-        each iteration (progress, writing results as they arrive)."""
+        iteration evaluates its 2 q points (and its iterate, with ``evaluate_iterate``) in one call.
+        ``on_iteration(k, result)`` is called after each iteration (progress, writing results as they
+        arrive)."""
         parameters = list(parameters)
         names = [p.name for p in parameters]
         if len(set(names)) != len(names) or not names:
@@ -231,7 +235,7 @@ class SPSA:
             plus = [evaluated_units(np.clip(theta + perturbation * d, low, high)) for d in deltas]
             minus = [evaluated_units(np.clip(theta - perturbation * d, low, high)) for d in deltas]
             batch = [point(u) for pair in zip(plus, minus, strict=True) for u in pair]
-            with_start = k == 0
+            with_start = k == 0 or self.evaluate_iterate
             if with_start:
                 batch = [point(theta), *batch]
             values = [_usable(v) for v in objective(batch)]

@@ -18,6 +18,7 @@ from agents.skill.index import SKILL_INDICES, Penalties, SkillIndex, skill_index
 from agents.skill.optimise import SCOPES, SkillObjective, optimise_skill, training_roads
 from agents.skill.rollouts import drive_models, episodes_on
 from agents.skill.weights import weight_names, weight_steps, weight_vector, with_weights
+from agents.spsa import SPSA, Parameter
 from hcs_gym.evaluation import Trajectory, drive_batch, skill_criteria
 from hcs_gym.recording import DriverInfo, Perturbation, record
 from hcs_gym.representation import InputRepresentation
@@ -78,6 +79,22 @@ def test_energy_index_on_a_closed_form_case() -> None:
     assert math.isnan(energy([rows[0], {**rows[1], "end_reason": "invalid_action"}]))
     with pytest.raises(ValueError, match="unknown skill criterion 'fuel'; known: energy, lane"):
         skill_index("fuel")
+
+
+def test_spsa_can_evaluate_every_iterate_beside_its_pairs() -> None:
+    sizes: list[int] = []
+
+    def objective(points: list[dict]) -> list[float]:
+        sizes.append(len(points))
+        return [-((p["x"] - 3.0) ** 2) for p in points]
+
+    run = SPSA(iterations=5, q=2, seed=0, evaluate_iterate=True).maximise(
+        objective, [Parameter("x", -10.0, 10.0)], {"x": -5.0}
+    )
+    assert sizes == [5] * 5
+    iterates = [e for e in run.history if e.side == 0]
+    assert [e.iteration for e in iterates] == list(range(5))
+    assert run.best_value == max(e.value for e in run.history)
 
 
 def test_weights_round_trip_and_a_copy_leaves_the_original(model: HCSAgent) -> None:

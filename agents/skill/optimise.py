@@ -11,8 +11,9 @@ J_0 and v_0 the original model's J and mean speed there, v(theta) the mean of th
 speeds. The speed term is the guard that driving slower cannot buy the gain: each per cent of mean
 speed below ``speed_ratio`` (95 %) of the original's costs :data:`SPEED_PENALTY` per cent of J_0,
 more than any per cent of speed saves in energy (drag grows with v^2). Every iteration drives its
-2 q perturbed models together (:func:`agents.skill.rollouts.drive_models`: one vector env, or Ray
-tasks); a model whose J is NaN, or whose Ray task failed, is a failed evaluation - SPSA drops its
+2 q perturbed models and its iterate together (:func:`agents.skill.rollouts.drive_models`: one
+vector env, or Ray tasks; the iterate is evaluated too, ``evaluate_iterate``, because in so many
+dimensions the perturbed points are mostly worse than the iterate between them); a model whose J is NaN, or whose Ray task failed, is a failed evaluation - SPSA drops its
 pair and the iteration goes on.
 
 Training roads: :data:`N_TRAINING_ROADS` random roads of :data:`TRAINING_ROAD_LENGTH_M` from seed
@@ -181,7 +182,13 @@ def optimise_skill(
         for name, w, s in zip(objective.names, theta0[searched], steps[searched], strict=True)
     ]
     spsa = SPSA(
-        iterations=iterations, q=q, c=perturbation, first_step=first_step, max_step=2 * first_step, seed=seed
+        iterations=iterations,
+        q=q,
+        c=perturbation,
+        first_step=first_step,
+        max_step=2 * first_step,
+        seed=seed,
+        evaluate_iterate=True,
     )
     start = dict(zip(objective.names, theta0[objective.searched], strict=True))
     run = spsa.maximise(objective, parameters, start, on_iteration)
