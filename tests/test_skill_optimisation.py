@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import math
 from pathlib import Path
@@ -15,7 +16,15 @@ from agents.imitation.hcs import HCSAgent
 from agents.scripted import preset
 from agents.skill import gate
 from agents.skill.index import SKILL_INDICES, Penalties, SkillIndex, skill_index
-from agents.skill.optimise import SCOPES, SkillObjective, optimise_skill, training_roads
+from agents.skill.optimise import (
+    N_TRAINING_ROADS,
+    SCOPES,
+    TRAINING_ROAD_LENGTH_M,
+    TRAINING_ROAD_SEED,
+    SkillObjective,
+    optimise_skill,
+    training_roads,
+)
 from agents.skill.rollouts import drive_models, episodes_on
 from agents.skill.weights import weight_names, weight_steps, weight_vector, with_weights
 from agents.spsa import SPSA, Parameter
@@ -234,3 +243,20 @@ def test_a_missing_model_and_the_source_as_output_are_refused(
 def test_the_names_offered_are_the_libraries_names() -> None:
     assert tuple(SKILL_INDICES) == optimize_command.SKILL_NAMES
     assert SCOPES == optimize_command.SCOPE_NAMES
+    parser = argparse.ArgumentParser()
+    optimize_command.add_arguments(parser)
+    defaults = parser.parse_args(["m.npz", "--out", "o.npz"])
+    assert (defaults.training_roads, defaults.training_road_seed, defaults.training_road_length) == (
+        N_TRAINING_ROADS,
+        TRAINING_ROAD_SEED,
+        TRAINING_ROAD_LENGTH_M,
+    )
+
+
+@pytest.mark.xdist_group("ray")
+def test_on_ray_every_model_drives_as_here_and_a_failed_task_gives_no_rows(
+    model: HCSAgent, ray_local: None
+) -> None:
+    episodes = episodes_on(SHORT_ROADS[:1])
+    here = drive_models([model], episodes)
+    assert drive_models([model, "not a model"], episodes, use_ray=True) == [*here, None]

@@ -48,7 +48,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="the weights searched: all, or the output layer's",
     )
     parser.add_argument(
-        "--training-roads", type=ROADS, default=10, metavar="N", help="random roads J is measured on"
+        "--training-roads", type=ROADS, default=20, metavar="N", help="random roads J is measured on"
     )
     parser.add_argument(
         "--training-road-seed", type=SEED, default=6000, metavar="S", help="the first training road's seed"

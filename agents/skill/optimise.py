@@ -1,25 +1,31 @@
 """SPSA over an HCS model's weights for a skill index J (the article's "Future Work", eq. 38).
 
-theta = the model's weights (:mod:`agents.skill.weights`), each a real
+theta = the model's weights (:mod:`agents.skill.weights`) - all of them, or with ``scope="output"``
+the output layer's only (the linear read-out of the frozen hidden units) - each a real
 :class:`~agents.spsa.Parameter` searched in its own step (5 % of its magnitude by default) within
-``bound_steps`` steps of its trained value. :class:`agents.spsa.SPSA` maximises
+:data:`BOUND_STEPS` steps of its trained value. :class:`agents.spsa.SPSA` maximises
 
     y(theta) = -(J(theta) + |J_0| x SPEED_PENALTY x max(0, speed_ratio - v(theta) / v_0))
 
-measured on the training roads: J of the model with weights theta (:mod:`agents.skill.index`),
-J_0 and v_0 the original model's J and mean speed there, v(theta) the mean of the episodes' average
-speeds. The speed term is the guard that driving slower cannot buy the gain: each per cent of mean
-speed below ``speed_ratio`` (95 %) of the original's costs :data:`SPEED_PENALTY` per cent of J_0,
-more than any per cent of speed saves in energy (drag grows with v^2). Every iteration drives its
-2 q perturbed models and its iterate together (:func:`agents.skill.rollouts.drive_models`: one
-vector env, or Ray tasks; the iterate is evaluated too, ``evaluate_iterate``, because in so many
-dimensions the perturbed points are mostly worse than the iterate between them); a model whose J is NaN, or whose Ray task failed, is a failed evaluation - SPSA drops its
-pair and the iteration goes on.
+on the training roads: J of the model with weights theta (:mod:`agents.skill.index`), J_0 and v_0
+the original model's J and mean speed there, v(theta) the mean of the episodes' average speeds. The
+speed term is the guard that driving slower cannot buy the gain: each per cent of mean speed below
+``speed_ratio`` of the original's costs :data:`SPEED_PENALTY` per cent of J_0, far more than a per
+cent of speed saves in energy (drag grows with v^2). The figure to hold is :data:`SPEED_RATIO`
+(95 %) on unseen roads; the guard asks :data:`SPEED_MARGIN` more on the training roads, because
+the ratio measured on a few roads does not carry over exactly.
+
+Each iteration drives its 2 q perturbed models and its iterate together
+(:func:`agents.skill.rollouts.drive_models`: one vector env, or one Ray task per model). The iterate
+is evaluated too (``SPSA(evaluate_iterate=True)``): the objective is deterministic, and in so many
+dimensions the perturbed points are mostly worse than the iterate between them. A model whose J is
+NaN, or whose Ray task failed, is a failed evaluation - SPSA drops its pair and the iteration goes
+on.
 
 Training roads: :data:`N_TRAINING_ROADS` random roads of :data:`TRAINING_ROAD_LENGTH_M` from seed
 :data:`TRAINING_ROAD_SEED` (6000 on) - never the unseen test roads 5000-5019 of the stability gate,
 on which the result is judged. The returned model is the better, on the training roads, of the best
-evaluated point and the final iterate; it is the original itself when neither beats it. Its
+evaluated point and the final iterate; the original's weights when neither beats them. Its
 training summary gets an ``optimisation`` entry recording where it came from.
 """
 
@@ -41,7 +47,7 @@ from agents.spsa import SPSA, Parameter, SPSAResult
 from hcs_gym.checks import check_positive_int
 
 TRAINING_ROAD_SEED = 6000
-N_TRAINING_ROADS = 10
+N_TRAINING_ROADS = 20
 TRAINING_ROAD_LENGTH_M = 1000.0
 SPEED_RATIO = 0.95
 """The optimised model's mean speed must stay >= this share of the original's (on unseen roads)."""
@@ -51,8 +57,8 @@ SPEED_PENALTY = 10.0
 """Per unit of speed shortfall (as a share of v_0), this many times |J_0| is added to J."""
 BOUND_STEPS = 40.0
 """Each weight stays within this many steps of its trained value (2 x its magnitude by default)."""
-PERTURBATION = 0.3
-"""SPSA's c: the perturbation at k = 0, in weight steps."""
+PERTURBATION = 0.2
+"""SPSA's c: the perturbation at k = 0, in weight steps (1 % of each weight by default)."""
 FIRST_STEP = 0.3
 """SPSA's calibrated first step of the largest component, in weight steps (at most twice this later)."""
 SCOPES = ("all", "output")
@@ -96,7 +102,7 @@ class SkillObjective:
     speed_ratio: float = SPEED_RATIO
     use_ray: bool = False
     env_kwargs: Mapping[str, Any] | None = None
-    scope: str = "all"
+    scope: str = "output"
     measures: list[Measure] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -155,7 +161,7 @@ def optimise_skill(
     relative_step: float = RELATIVE_STEP,
     perturbation: float = PERTURBATION,
     first_step: float = FIRST_STEP,
-    scope: str = "all",
+    scope: str = "output",
     speed_ratio: float = SPEED_RATIO + SPEED_MARGIN,
     use_ray: bool = False,
     origin: Mapping[str, Any] | None = None,
