@@ -39,6 +39,7 @@ nav:
       - Baselines and comparison: baselines.md
       - Distributed runs (Ray): distributed.md
       - Model yourself: model-yourself.md
+      - Skill optimisation: skill-optimisation.md
   - Reproducing the article: reproducing.md
   - Benchmarks: benchmarks.md
   - Architecture: architecture.md
