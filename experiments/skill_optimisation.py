@@ -5,7 +5,7 @@ model is a preset's (:mod:`agents.compare.recipes`: ``preset_agent`` trained on
 ``shipped_demonstrations``, training seed ``--train-seed``), the criterion the ``energy`` index
 (:mod:`agents.skill.index`: energy per km + penalties for failed roads and for lateral acceleration
 above 4 m/s^2), the search :func:`agents.skill.optimise.optimise_skill` (``--iterations``, q = 2,
-the ``--scope`` weights, SPSA seed ``--seed``) on the 10 training roads (random roads 6000-6009,
+the ``--scope`` weights, SPSA seed ``--seed``) on the 20 training roads (random roads 6000-6019,
 1 km). Figures, on the 20 unseen 2 km roads 5000-5019 (the stability gate's):
 
 * J improves by >= 15 %, completion stays >= the original's, and the mean speed of the completed
