@@ -40,6 +40,7 @@ nav:
       - Distributed runs (Ray): distributed.md
       - Model yourself: model-yourself.md
       - Teaching: teaching.md
+      - Skill optimisation: skill-optimisation.md
   - Reproducing the article: reproducing.md
   - Benchmarks: benchmarks.md
   - Architecture: architecture.md
