@@ -1,4 +1,12 @@
-"""``hcs-gym train``: fit an HCS model (cascade network, NDEKF) on recorded demonstrations."""
+"""``hcs-gym train``: fit an HCS model (cascade network, NDEKF) on recorded demonstrations.
+
+``--representation auto`` chooses n_s, n_c, tau, delay and the pedal output by the input selection
+(:mod:`agents.selection`, as ``hcs-gym select``: at most 5 hidden units - fewer when ``--hidden``
+is smaller - the runs split by the model-me rule unless ``--validation`` is given), then trains
+the model with the selected theta on all the recordings; theta and the selection's summary are
+stored in the model file (the training summary's ``selection``). It supersedes ``--delay auto``
+(which still reads only the delay off the recordings).
+"""
 
 from __future__ import annotations
 
@@ -7,17 +15,19 @@ import sys
 import time
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from agents.commands._options import (
     HCS_CANDIDATE_POOLS,
     HIDDEN_UNITS,
     MAX_HIDDEN_UNITS,
+    add_ray_address_argument,
     add_representation_arguments,
     add_training_arguments,
     int_in,
 )
-from agents.commands._outputs import check_writable_file
+from agents.commands._outputs import check_writable_dir, check_writable_file
 
 if TYPE_CHECKING:
     from hcs_gym.representation import EpisodeLike, InputRepresentation
@@ -44,6 +54,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--activations", choices=HCS_CANDIDATE_POOLS, default="variable", help="the candidates' activations"
     )
     add_training_arguments(parser, 0.0)
+    parser.add_argument(
+        "--representation",
+        choices=("options", "auto"),
+        default="options",
+        help="'options': the --n-s/--n-c/--n-r/--tau/--delay given; 'auto': chosen by the input selection "
+        "(supersedes --delay auto; the representation options are then not used)",
+    )
+    parser.add_argument(
+        "--selection-iterations",
+        type=int_in(1, 1_000),
+        default=12,
+        metavar="N",
+        help="with --representation auto: SPSA iterations",
+    )
+    add_ray_address_argument(parser)
+
+
+def selection_dir(model: Path) -> Path:
+    """Where ``--representation auto`` keeps its selection (cache and summary): beside the model."""
+    return model.with_name(model.stem + "-selection")
 
 
 def representation_of(args: argparse.Namespace, episodes: Sequence[EpisodeLike]) -> InputRepresentation:
@@ -74,10 +104,15 @@ def load_recordings(args: argparse.Namespace) -> list[EpisodeLike]:
     return load_episodes(args.recordings, skip_damaged=args.skip_damaged)
 
 
-def fit_and_save(agent: Any, args: argparse.Namespace, episodes: Sequence[EpisodeLike]) -> None:
+def fit_and_save(
+    agent: Any,
+    args: argparse.Namespace,
+    episodes: Sequence[EpisodeLike],
+    summary: dict[str, Any] | None = None,
+) -> None:
     """Fit ``agent`` (an HCSAgent or BCAgent) on ``episodes`` (:func:`load_recordings`) - by
     ``args.dagger_rounds`` of expert relabelling when > 0 - and save it to ``args.out`` (its directory
-    made if missing); ValueError on bad input."""
+    made if missing), ``summary`` added to its training summary; ValueError on bad input."""
     from agents.imitation.dagger import dagger, expert_for
     from agents.imitation.demonstrations import load_episodes
 
@@ -87,19 +122,58 @@ def fit_and_save(agent: Any, args: argparse.Namespace, episodes: Sequence[Episod
         dagger(agent, expert_for(episodes), episodes, args.dagger_rounds, validation)
     else:
         agent.fit(episodes, validation)
+    agent.training_.update(summary or {})
     args.out.parent.mkdir(parents=True, exist_ok=True)
     agent.save(args.out)
+
+
+def selected(args: argparse.Namespace, episodes: Sequence[EpisodeLike]) -> tuple[dict[str, Any], Any]:
+    """(the HCS keyword arguments theta* gives, the selection) of ``--representation auto``."""
+    from agents.imitation.demonstrations import load_episodes
+    from agents.selection import SearchSettings, representation_of, select_representation
+    from agents.selection.runs import selection_runs
+    from agents.selection.space import PEDAL
+    from agents.spsa import SPSA
+
+    skip = args.skip_damaged
+    validation = None if args.validation is None else load_episodes(args.validation, skip_damaged=skip)
+    training, validation, notes = selection_runs(episodes, validation)
+    for note in notes:
+        print(note)
+    selection = select_representation(
+        training,
+        validation,
+        spsa=SPSA(iterations=args.selection_iterations, seed=args.seed),
+        settings=SearchSettings(
+            hidden_units=min(args.hidden, SearchSettings.hidden_units),
+            seed=args.seed,
+            steer_deadband=args.steer_deadband,
+        ),
+        ray_address=args.ray_address,
+        out=selection_dir(args.out),
+        progress=not args.quiet,
+    )
+    print(selection.describe())
+    if selection.theta is None:
+        raise ValueError("the input selection found no representation: every evaluation failed")
+    theta = selection.theta
+    return {"representation": representation_of(theta, args.n_r), "pedal_output": theta[PEDAL]}, selection
 
 
 def run(args: argparse.Namespace) -> int:
     from agents.imitation.hcs import HCSAgent
 
     check_writable_file(args.out, "--out")
+    if args.representation == "auto":
+        check_writable_dir(selection_dir(args.out), "--out (its selection directory)")
     start = time.perf_counter()
     episodes = load_recordings(args)
-    representation = representation_of(args, episodes)
+    if args.representation == "auto":
+        chosen, selection = selected(args, episodes)
+    else:
+        chosen, selection = {"representation": representation_of(args, episodes)}, None
     agent = HCSAgent(
-        representation,
+        **chosen,
         max_hidden_units=args.hidden,
         activations=args.activations,
         n_candidates=args.candidates,
@@ -108,7 +182,7 @@ def run(args: argparse.Namespace) -> int:
         verbose=not args.quiet,
         steer_deadband_rad=args.steer_deadband,
     )
-    fit_and_save(agent, args, episodes)
+    fit_and_save(agent, args, episodes, None if selection is None else {"selection": selection.to_dict()})
     summary = agent.training_
     seconds = time.perf_counter() - start
     print(f"{agent.describe()}; {summary['n_samples']} samples of {summary['n_episodes']} episodes")

@@ -121,7 +121,11 @@ def pieces(drives: Sequence[Drive], piece_m: float | None) -> list[Drive]:
     if piece_m is None:
         return list(drives)
     return [
-        Drive({**d.reset_options, "road": cut_road(d.reset_options["road"], piece_m)}, d.reset_seed, d.env_kwargs)
+        Drive(
+            {**d.reset_options, "road": cut_road(d.reset_options["road"], piece_m)},
+            d.reset_seed,
+            d.env_kwargs,
+        )
         for d in drives
     ]
 
@@ -147,7 +151,9 @@ def make_problem(training: Sequence[Any], validation: Sequence[Any], settings: S
         )
     runs = [Run.from_episode(episode) for episode in validation]
     measure = study_similarity().fit(runs)
-    return Problem(list(training), pieces(drives_like(runs), settings.piece_m), measure, runs[0].driver, settings)
+    return Problem(
+        list(training), pieces(drives_like(runs), settings.piece_m), measure, runs[0].driver, settings
+    )
 
 
 def train_model(point: Point, training: Sequence[Any], settings: SearchSettings) -> HCSAgent:

@@ -33,6 +33,7 @@ from agents.imitation.demonstrations import EpisodeSource, load_episodes
 from agents.selection.cache import CACHE_FILE, EvaluationCache, cache_key, data_digest
 from agents.selection.evaluation import (
     EvaluationResult,
+    Problem,
     SearchSettings,
     evaluate_point,
     make_problem,
@@ -55,8 +56,9 @@ MapFn = Callable[..., Sequence[Any]]
 @dataclass
 class Selection:
     """What a selection found: ``theta`` (the best evaluated point), its ``value`` and ``result``,
-    the ``start`` and its value, every evaluation in order (``history``: iteration, pair, side,
-    point, value, sigma, completion, cached), counts, wall time (s) and the settings used."""
+        the ``start`` and its value, every evaluation in order (``history``: iteration, pair, side,
+        point, value, sigma, completion, cached), counts, wall time (s), the settings used, and the
+    ``also`` points evaluated after the search (point, value, sigma, completion)."""
 
     theta: Point | None
     value: float | None
@@ -68,6 +70,7 @@ class Selection:
     n_failed: int = 0
     seconds: float = 0.0
     settings: dict[str, Any] = field(default_factory=dict)
+    also: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def n_evaluations(self) -> int:
@@ -87,6 +90,7 @@ class Selection:
             "settings": self.settings,
             "package_version": hcs_gym.__version__,
             "history": self.history,
+            "also": self.also,
         }
 
     def describe(self) -> str:
@@ -114,6 +118,49 @@ def write_json(path: Path, payload: Mapping[str, Any]) -> None:
     os.replace(partial_path, path)
 
 
+class CachedEvaluator:
+    """Evaluates batches of theta for one problem: from ``cache`` where it holds them, the others
+    through a ``map_fn`` together (each written to the cache as it arrives); keeps every result."""
+
+    def __init__(self, problem: Problem, digest: str, cache: EvaluationCache | None, progress: bool) -> None:
+        self.problem, self.digest, self.cache, self.progress = problem, digest, cache, progress
+        self.results: dict[str, EvaluationResult] = {}
+        self.cached_keys: set[str] = set()
+
+    def key_of(self, point: Point) -> str:
+        settings = self.problem.settings
+        return cache_key(point, self.digest, settings.seed, settings.to_dict())
+
+    def __call__(self, points: Sequence[Point], run: MapFn, desc: str) -> list[EvaluationResult | None]:
+        keys = [self.key_of(p) for p in points]
+        todo: dict[str, Point] = {}
+        for key, point in zip(keys, points, strict=True):
+            stored = None if self.cache is None else self.cache.get(key)
+            if stored is not None:
+                self.results[key] = stored
+                self.cached_keys.add(key)
+            elif key not in self.results:
+                todo[key] = point
+        order = list(todo)
+
+        def arrived(index: int, outcome: Any) -> None:
+            if outcome.ok:
+                self.results[order[index]] = outcome.value
+                if self.cache is not None:
+                    self.cache.put(order[index], todo[order[index]], outcome.value)
+
+        if todo:
+            run(
+                partial(evaluate_point, self.problem),
+                list(todo.values()),
+                retries=1,
+                progress=self.progress,
+                desc=desc,
+                on_result=arrived,
+            )
+        return [self.results.get(k) for k in keys]
+
+
 def _ray_map(ray_address: str | None) -> tuple[MapFn, AbstractContextManager[Any]]:
     from hcs_gym.distributed import ray_session, run_tasks
 
@@ -134,15 +181,18 @@ def select_representation(
     out: str | os.PathLike[str] | None = None,
     progress: bool = True,
     map_fn: MapFn | None = None,
+    also: Sequence[Mapping[str, Any]] = (),
 ) -> Selection:
     """Select theta for the driver of ``training`` / ``validation`` (episodes or dataset paths;
-    module docstring). ``bounds``/``pedal_outputs``: :func:`agents.selection.space.search_parameters`;
-    ``start``: theta to start from (default: the hand recipe's); ``objective``: a name of
-    :data:`agents.selection.evaluation.OBJECTIVES` or a function of an
-    :class:`~agents.selection.evaluation.EvaluationResult`; ``ray_address``: None starts a local Ray
-    instance, an address joins that cluster; ``out``: the directory of the cache and
-    ``selection.json`` (None: nothing written, nothing cached); ``map_fn``: instead of Ray (same
-    signature as :func:`hcs_gym.distributed.run_tasks`). ValueError on bad bounds before any training."""
+        module docstring). ``bounds``/``pedal_outputs``: :func:`agents.selection.space.search_parameters`;
+        ``start``: theta to start from (default: the hand recipe's); ``objective``: a name of
+        :data:`agents.selection.evaluation.OBJECTIVES` or a function of an
+        :class:`~agents.selection.evaluation.EvaluationResult`; ``ray_address``: None starts a local Ray
+        instance, an address joins that cluster; ``out``: the directory of the cache and
+        ``selection.json`` (None: nothing written, nothing cached); ``map_fn``: instead of Ray (same
+        signature as :func:`hcs_gym.distributed.run_tasks`); ``also``: further points evaluated after the
+    search by the same settings and cache (:attr:`Selection.also`, e.g. a known theta to compare with).
+    ValueError on bad bounds before any training."""
     began = time.perf_counter()
     settings = SearchSettings() if settings is None else settings
     value_of = objective_of(objective)
@@ -155,42 +205,16 @@ def select_representation(
     digest = data_digest(train_episodes, validation_episodes)
     out_dir = None if out is None else Path(out)
     cache = EvaluationCache(out_dir / CACHE_FILE) if out_dir is not None else None
-    results: dict[str, EvaluationResult] = {}
-    cached_keys: set[str] = set()
+    evaluator = CachedEvaluator(problem, digest, cache, progress)
+    key_of = evaluator.key_of
+    results = evaluator.results
+    cached_keys = evaluator.cached_keys
     iteration = [0]
-
-    def key_of(point: Point) -> str:
-        return cache_key(point, digest, settings.seed, settings.to_dict())
 
     def evaluate(points: list[Point], run: MapFn) -> list[float | None]:
         iteration[0] += 1
-        keys = [key_of(p) for p in points]
-        todo: dict[str, Point] = {}
-        for key, point in zip(keys, points, strict=True):
-            stored = None if cache is None else cache.get(key)
-            if stored is not None:
-                results[key] = stored
-                cached_keys.add(key)
-            elif key not in results:
-                todo[key] = point
-        if todo:
-            order = list(todo)
-
-            def arrived(index: int, outcome: Any) -> None:
-                if outcome.ok:
-                    results[order[index]] = outcome.value
-                    if cache is not None:
-                        cache.put(order[index], todo[order[index]], outcome.value)
-
-            run(
-                partial(evaluate_point, problem),
-                list(todo.values()),
-                retries=1,
-                progress=progress,
-                desc=f"SPSA iteration {iteration[0]}/{spsa.iterations}",
-                on_result=arrived,
-            )
-        return [value_of(results[k]) if k in results else None for k in keys]
+        measured = evaluator(points, run, f"SPSA iteration {iteration[0]}/{spsa.iterations}")
+        return [None if m is None else value_of(m) for m in measured]
 
     def summary(result: Any) -> Selection:
         history = []
@@ -224,9 +248,12 @@ def select_representation(
             settings={
                 "search": settings.to_dict(),
                 "spsa": {name: getattr(spsa, name) for name in spsa.__dataclass_fields__},
-                "objective": objective if isinstance(objective, str) else getattr(objective, "__name__", "custom"),
+                "objective": objective
+                if isinstance(objective, str)
+                else getattr(objective, "__name__", "custom"),
                 "parameters": [
-                    {"name": p.name, "low": p.low, "high": p.high, "choices": list(p.choices)} for p in parameters
+                    {"name": p.name, "low": p.low, "high": p.high, "choices": list(p.choices)}
+                    for p in parameters
                 ],
                 "data_sha256": digest,
             },
@@ -239,4 +266,13 @@ def select_representation(
     runner, session = (map_fn, nullcontext()) if map_fn is not None else _ray_map(ray_address)
     with session:
         result = spsa.maximise(lambda points: evaluate(points, runner), parameters, first, on_iteration=save)
-    return summary(result)
+        compared = [dict(p) for p in also]
+        measured = evaluator(compared, runner, "points compared") if compared else []
+    selection = summary(result)
+    selection.also = [
+        {"point": p, "value": None if m is None else value_of(m), **({} if m is None else m.to_dict())}
+        for p, m in zip(compared, measured, strict=True)
+    ]
+    if out_dir is not None:
+        write_json(out_dir / SELECTION_FILE, selection.to_dict())
+    return selection

@@ -61,7 +61,11 @@ def steps_needed(n_s: int, n_c: int, tau: int, delay: int) -> int:
 def representation_of(point: Mapping[str, Any], n_r: int = N_PREVIEW) -> InputRepresentation:
     """The input representation of theta ``point`` (its integer components), ``n_r`` road points."""
     return InputRepresentation(
-        n_s=int(point["n_s"]), n_c=int(point["n_c"]), n_r=n_r, tau=int(point["tau"]), delay=int(point["delay"])
+        n_s=int(point["n_s"]),
+        n_c=int(point["n_c"]),
+        n_r=n_r,
+        tau=int(point["tau"]),
+        delay=int(point["delay"]),
     )
 
 
@@ -114,9 +118,7 @@ def search_parameters(
     return [*parameters, Parameter.choice(PEDAL, list(pedal_outputs))]
 
 
-def start_point(
-    training: Sequence[Any], parameters: Sequence[Parameter], delay: int | None = None
-) -> Point:
+def start_point(training: Sequence[Any], parameters: Sequence[Parameter], delay: int | None = None) -> Point:
     """The hand recipe's theta (module docstring) clipped into ``parameters``' bounds; ``delay``
     (steps) instead of the one read off the ``training`` episodes when given."""
     if delay is None:
