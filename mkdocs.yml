@@ -36,6 +36,7 @@ nav:
       - Cascade learning: cascade.md
       - Similarity: similarity.md
       - The HCS agent and evaluation: hcs-agent.md
+      - Input selection: input-selection.md
       - Baselines and comparison: baselines.md
       - Model yourself: model-yourself.md
   - Reproducing the article: reproducing.md

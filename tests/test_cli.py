@@ -21,6 +21,7 @@ COMMANDS = (
     "record",
     "replay",
     "rollout",
+    "select",
     "similarity",
     "train",
     "train-bc",

@@ -164,25 +164,7 @@ def test_model_leaving_the_road_gets_a_penalised_value(
 
 
 @pytest.mark.xdist_group("ray")
-def test_tiny_selection_on_ray(recordings: dict[str, Path], ray_local: None, tmp_path: Path) -> None:
-    selection = select_representation(
-        [recordings["train"], recordings["perturbed"]],
-        recordings["validation"],
-        bounds=SMALL,
-        spsa=SPSA(iterations=1, seed=0),
-        settings=TINY,
-        out=tmp_path,
-        progress=False,
-    )
-    assert selection.n_evaluations == 3 and selection.n_failed == 0
-    assert selection.theta is not None and selection.result is not None
-    assert 0.0 <= selection.result.sigma <= 1.0 and selection.result.n_rollouts == 1
-    lines = (tmp_path / CACHE_FILE).read_text().splitlines()
-    assert len(lines) == len({json.loads(line)["key"] for line in lines}) >= 2
-
-
-@pytest.mark.xdist_group("ray")
-def test_select_and_train_auto_through_the_cli(
+def test_select_and_train_auto_through_the_cli_on_ray(
     recordings: dict[str, Path], ray_local: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     from agents.imitation.hcs import HCSAgent
@@ -194,8 +176,11 @@ def test_select_and_train_auto_through_the_cli(
             "--out", str(out), "--quiet"]  # fmt: skip
     assert main(argv) == 0
     assert "selected {" in capsys.readouterr().out
-    saved = json.loads((out / SELECTION_FILE).read_text())
-    assert saved["n_evaluations"] == 3 and saved["theta"] is not None
+    saved = json.loads((out / SELECTION_FILE).read_text())  # a tiny end-to-end selection on Ray
+    assert saved["n_evaluations"] == 3 and saved["n_failed"] == 0 and saved["theta"] is not None
+    assert 0.0 <= saved["result"]["sigma"] <= 1.0 and saved["result"]["n_rollouts"] == 1
+    lines = (out / CACHE_FILE).read_text().splitlines()
+    assert len(lines) == len({json.loads(line)["key"] for line in lines}) >= 2
     model = tmp_path / "model.npz"
     argv = ["train", "--recordings", *data, *validation, "--representation", "auto",
             "--selection-iterations", "1", "--hidden", "1", "--out", str(model), "--quiet"]  # fmt: skip
@@ -207,3 +192,15 @@ def test_select_and_train_auto_through_the_cli(
         "n_r": 15,
     }
     assert (tmp_path / "model-selection" / CACHE_FILE).is_file()
+
+
+def test_without_validation_the_model_me_split_chooses(recordings: dict[str, Path]) -> None:
+    from agents.selection.runs import selection_runs
+
+    episodes = load_episodes([recordings["train"], recordings["perturbed"], recordings["validation"]])
+    training, validation, notes = selection_runs(episodes)
+    assert len(validation) == 1 and validation[0] not in training
+    assert len(training) + len(validation) < len(episodes)  # the held-out ceiling runs are left unseen
+    assert any("split by the model-me rule" in note for note in notes)
+    given = load_episodes(recordings["validation"])
+    assert selection_runs(episodes[:4], given) == (episodes[:4], given, [])

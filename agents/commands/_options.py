@@ -548,5 +548,5 @@ def add_ray_address_argument(parser: argparse.ArgumentParser) -> None:
         "--ray-address",
         default=None,
         metavar="ADDRESS",
-        help="Ray cluster to run on ('auto', 'host:6379', 'ray://host:10001'; default: a local instance)",
+        help="Ray cluster to join: 'auto', 'host:6379' or 'ray://host:10001' (default: a local instance)",
     )
