@@ -115,7 +115,7 @@ def final_model(item: dict[str, Any]) -> dict[str, Any]:
         steer_deadband_rad="auto",
         random_state=seed,
         n_jobs=1,
-        **({} if theta[PEDAL] == "continuous" else {"pedal_output": theta[PEDAL]}),
+        pedal_output=theta[PEDAL],
     )
     agent.fit(item["training"])
     completion, _, ends = closed_loop(agent, item["roads"])
@@ -318,6 +318,9 @@ def main() -> int:
             rows.append((row := driver_row(name, args, roads))[0])
             records[name] = row[1]
             print(" | ".join(rows[-1]), flush=True)
+            (args.out / "records.json").write_text(json.dumps(records, indent=1, sort_keys=True) + "\n")
+            if args.write_recipe:
+                write_recipe(records, args.iterations)
     scale = None
     if args.scale:
         name = args.drivers[0]
@@ -345,9 +348,7 @@ def main() -> int:
         print(f"scale: one SPSA iteration (2 evaluations) {one:.1f} s with 1 worker, {two:.1f} s with 2: "
               f"{one / two:.2f}x (>= {SCALE_TARGET}x): {verdict}")  # fmt: skip
     if args.write_recipe:
-        write_recipe(records, args.iterations)
         print(f"theta* of the presets -> {SELECTED_FILE}")
-    (args.out / "records.json").write_text(json.dumps(records, indent=1, sort_keys=True, default=str) + "\n")
     return 0
 
 

@@ -65,8 +65,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--representation",
         choices=("options", "auto"),
         default="options",
-        help="'options': the --n-s/--n-c/--n-r/--tau/--delay given; 'auto': chosen by the input selection "
-        "(supersedes --delay auto; the representation options are then not used)",
+        help="'options': the --n-s/--n-c/--tau/--delay and --pedal-output given; 'auto': chosen by the input "
+        "selection (supersedes --delay auto; those options are then not used)",
     )
     parser.add_argument(
         "--selection-iterations",
@@ -178,7 +178,8 @@ def run(args: argparse.Namespace) -> int:
     if args.representation == "auto":
         chosen, selection = selected(args, episodes)
     else:
-        chosen, selection = {"representation": representation_of(args, episodes)}, None
+        chosen = {"representation": representation_of(args, episodes), "pedal_output": args.pedal_output}
+        selection = None
     agent = HCSAgent(
         **chosen,
         max_hidden_units=args.hidden,
@@ -188,7 +189,6 @@ def run(args: argparse.Namespace) -> int:
         random_state=args.seed,
         verbose=not args.quiet,
         steer_deadband_rad=args.steer_deadband,
-        pedal_output=args.pedal_output,
     )
     fit_and_save(agent, args, episodes, None if selection is None else {"selection": selection.to_dict()})
     summary = agent.training_

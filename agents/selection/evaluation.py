@@ -166,7 +166,7 @@ def train_model(point: Point, training: Sequence[Any], settings: SearchSettings)
         random_state=settings.seed,
         n_jobs=1,
         steer_deadband_rad=settings.steer_deadband,
-        **({} if point[PEDAL] == "continuous" else {"pedal_output": point[PEDAL]}),
+        pedal_output=point[PEDAL],
     )
     return agent.fit(list(training))
 

@@ -2,7 +2,7 @@
 
 theta (eq. 36) = n_s, n_c (state and command samples, eq. 32-33), tau (granularity, steps), delay
 (control delay, steps) - integers - and the pedal output model (a choice among
-:data:`agents.imitation.hcs.PEDAL_OUTPUTS`). The road points stay at n_r = 15 (all preview points)
+:data:`agents.imitation.pedal.PEDAL_OUTPUTS`). The road points stay at n_r = 15 (all preview points)
 and the steering deadband is read off the training runs (``"auto"``), as in the hand recipe:
 neither is searched (the deadband is a property of the driver's steering, measured directly).
 
@@ -32,6 +32,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from agents.imitation.estimation import MAX_LAG_STEPS, estimate_delay
+from agents.imitation.pedal import PEDAL_OUTPUTS
 from agents.spsa import Parameter, Point
 from hcs_gym.layout import N_PREVIEW
 from hcs_gym.limits import check_steps
@@ -48,7 +49,6 @@ DEFAULT_BOUNDS: Mapping[str, tuple[int, int]] = {
     "delay": (0, MAX_LAG_STEPS),
 }
 """(low, high) of each integer component (module docstring)."""
-PEDAL_OUTPUTS = ("continuous",)  # until the pedal output models are merged
 HAND_START: Mapping[str, Any] = {"n_s": 2, "n_c": 2, "tau": 1, PEDAL: "continuous"}
 """The hand recipe's theta apart from the delay (read off the data)."""
 
