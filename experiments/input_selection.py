@@ -272,13 +272,15 @@ def verdicts(records: dict[str, dict[str, Any]]) -> list[str]:
 
 
 def write_recipe(records: dict[str, dict[str, Any]], iterations: int) -> None:
-    """Each preset's theta* (with the hand theta it replaced and how it was made) into the recipe file."""
+    """Each preset's theta* (with the hand theta it replaced and how it was made) into the recipe file
+    (the other presets' entries kept)."""
     made = (
         f"experiments/input_selection.py --iterations {iterations} on {datetime.now(UTC):%Y-%m-%d}: "
         f"SPSA seed 0, search settings {SearchSettings().to_dict()}, validation runs on roads 300-302, "
         f"package {hcs_gym.__version__}"
     )
-    presets = {
+    kept = json.loads(SELECTED_FILE.read_text())["presets"] if SELECTED_FILE.is_file() else {}
+    presets = kept | {
         name: {
             "theta": r["theta"],
             "replaced": r["hand"],

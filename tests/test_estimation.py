@@ -10,8 +10,8 @@ import pytest
 
 from agents.compare.recipes import (
     DEMONSTRATION_PERTURBATION,
+    hand_representation,
     preset_delay,
-    preset_representation,
     shipped_demonstrations,
 )
 from agents.imitation.demonstrations import steer_deadband
@@ -60,7 +60,7 @@ def test_every_preset_delay_is_read_off_its_shipped_recordings(name: str) -> Non
 def test_the_recipe_uses_the_estimate_once_per_dataset() -> None:
     first = preset_delay("oliver")
     assert preset_delay("oliver") is first  # cached
-    assert preset_representation("oliver").delay == first.steps
+    assert hand_representation("oliver").delay == first.steps
 
 
 def test_a_decision_clock_is_found_only_on_regular_holds() -> None:

@@ -164,11 +164,9 @@ def test_model_leaving_the_road_gets_a_penalised_value(
 
 
 @pytest.mark.xdist_group("ray")
-def test_select_and_train_auto_through_the_cli_on_ray(
+def test_select_through_the_cli_on_ray(
     recordings: dict[str, Path], ray_local: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from agents.imitation.hcs import HCSAgent
-
     data = [str(recordings["train"]), str(recordings["perturbed"])]
     out = tmp_path / "select"
     validation = ["--validation", str(recordings["validation"])]
@@ -181,6 +179,16 @@ def test_select_and_train_auto_through_the_cli_on_ray(
     assert 0.0 <= saved["result"]["sigma"] <= 1.0 and saved["result"]["n_rollouts"] == 1
     lines = (out / CACHE_FILE).read_text().splitlines()
     assert len(lines) == len({json.loads(line)["key"] for line in lines}) >= 2
+
+
+@pytest.mark.xdist_group("ray")
+def test_train_representation_auto_through_the_cli_on_ray(
+    recordings: dict[str, Path], ray_local: None, tmp_path: Path
+) -> None:
+    from agents.imitation.hcs import HCSAgent
+
+    data = [str(recordings["train"]), str(recordings["perturbed"])]
+    validation = ["--validation", str(recordings["validation"])]
     model = tmp_path / "model.npz"
     argv = ["train", "--recordings", *data, *validation, "--representation", "auto",
             "--selection-iterations", "1", "--hidden", "1", "--out", str(model), "--quiet"]  # fmt: skip
