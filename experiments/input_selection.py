@@ -64,8 +64,15 @@ from hcs_gym.reporting import (
     pendulum_steps_per_s,
     script_parser,
 )
-from hcs_gym.similarity_study import Run, drives_like, held_out_label, load_driver_runs, roll_out
-from hcs_gym.similarity_study.table3 import similarity_table, study_groups
+from hcs_gym.similarity_study import (
+    Run,
+    drives_like,
+    held_out_label,
+    load_driver_runs,
+    roll_out,
+    study_similarity,
+)
+from hcs_gym.similarity_study.table3 import scorable, similarity_table, study_groups
 
 VALIDATION_ROAD_SEED = 300
 VALIDATION_NOISE_SEED = 4
@@ -124,19 +131,50 @@ def final_model(item: dict[str, Any]) -> dict[str, Any]:
     return {"completion": completion, "ends": ends, "runs": runs, "label": label}
 
 
+def final_path(out: Path, item: dict[str, Any]) -> Path:
+    """Where a final model's figures are kept (a rerun with the same theta reuses them)."""
+    return out / item["name"] / f"final-{item['recipe'].replace('*', 'star')}-seed{item['seed']}.npz"
+
+
+def save_final(path: Path, item: dict[str, Any], value: dict[str, Any]) -> None:
+    """``value`` of :func:`final_model` as arrays (no pickle), with the theta it was made with."""
+    runs = [{"dt_s": r.dt_s, "road": r.road, "end_reason": r.end_reason} for r in value["runs"]]
+    meta = {"theta": item["theta"], "version": hcs_gym.__version__, "completion": value["completion"],
+            "ends": value["ends"], "label": value["label"], "runs": runs}  # fmt: skip
+    arrays = {f"run{i}": r.trajectory for i, r in enumerate(value["runs"])}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez(path, meta=np.array(json.dumps(meta)), **arrays)
+
+
+def load_final(path: Path, item: dict[str, Any]) -> dict[str, Any] | None:
+    """The kept figures of ``item``'s final model, or None (absent, or made with another theta)."""
+    if not path.is_file():
+        return None
+    with np.load(path, allow_pickle=False) as stored:
+        meta = json.loads(str(stored["meta"]))
+        if meta["theta"] != item["theta"] or meta["version"] != hcs_gym.__version__:
+            return None
+        runs = [Run(stored[f"run{i}"], r["dt_s"], item["name"], r["road"], meta["label"], r["end_reason"])
+                for i, r in enumerate(meta["runs"])]  # fmt: skip
+    return {"completion": meta["completion"], "ends": meta["ends"], "runs": runs, "label": meta["label"]}
+
+
 def sigma_ratios(
     name: str, train: list[Run], test: list[Run], finals: dict[tuple[str, int], dict[str, Any]]
 ) -> tuple[float, dict[tuple[str, int], float]]:
-    """(ceiling, (recipe, seed) -> sigma(train, model) / ceiling) from one matrix for the driver."""
+    """(ceiling, (recipe, seed) -> sigma(train, model) / ceiling) from one matrix for the driver; a
+    model none of whose rollouts is long enough for an HMM (:func:`scorable`) gets 0."""
     groups, recorded = study_groups({name: train}, {name: test})
-    models = {f["label"]: f["runs"] for f in finals.values()}
-    matrix = similarity_table({**groups, **models}, recorded)
+    settings = study_similarity()
+    models = {f["label"]: [r for r in f["runs"] if scorable(r, settings)] for f in finals.values()}
+    matrix = similarity_table({**groups, **{label: runs for label, runs in models.items() if runs}}, recorded)
     labels, sigma = list(matrix.labels), np.asarray(matrix.sigma)
     ceiling = float(sigma[labels.index(name), labels.index(held_out_label(name))])
-    ratios = {
-        key: float(sigma[labels.index(name), labels.index(f["label"])]) / ceiling for key, f in finals.items()
-    }
-    return ceiling, ratios
+
+    def ratio(label: str) -> float:
+        return float(sigma[labels.index(name), labels.index(label)]) / ceiling if models[label] else 0.0
+
+    return ceiling, {key: ratio(f["label"]) for key, f in finals.items()}
 
 
 def scale_figure(training: list[Any], validation: list[Any], point: dict[str, Any]) -> tuple[float, float]:
@@ -185,11 +223,20 @@ def driver_row(name: str, args: Any, roads: list[dict[str, Any]]) -> tuple[list[
          "test_drives": drives_like(test_runs)}
         for recipe, t in recipes.items() for seed in TRAIN_SEEDS
     ]  # fmt: skip
-    outcomes = run_tasks(final_model, items, progress=not args.quiet, desc=f"{name}: final models")
+    kept = {k: load_final(final_path(args.out, item), item) for k, item in enumerate(items)}
+    todo = [item for k, item in enumerate(items) if kept[k] is None]
+
+    def arrived(index: int, outcome: Any) -> None:
+        if outcome.ok:
+            save_final(final_path(args.out, todo[index]), todo[index], outcome.value)
+
+    desc = f"{name}: final models"
+    outcomes = run_tasks(final_model, todo, progress=not args.quiet, desc=desc, on_result=arrived)
     failed = [o.error for o in outcomes if not o.ok]
     if failed:
         raise RuntimeError(f"{name}: final models failed: {failed}")
-    finals = {(i["recipe"], i["seed"]): o.value for i, o in zip(items, outcomes, strict=True)}
+    made = iter(o.value for o in outcomes)
+    finals = {(i["recipe"], i["seed"]): kept[k] or next(made) for k, i in enumerate(items)}
     ceiling, ratios = sigma_ratios(name, train_runs, test_runs, finals)
     wall_s = time.perf_counter() - start
 
