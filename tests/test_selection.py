@@ -106,8 +106,13 @@ def test_resumed_run_does_not_re_evaluate(recordings: dict[str, Path], tmp_path:
     training = [recordings["train"], recordings["perturbed"]]
     calls: list[Any] = []
     options = {"bounds": SMALL, "spsa": SPSA(iterations=2, seed=0), "settings": TINY, "out": tmp_path}
-    first = select_representation(training, recordings["validation"], map_fn=serial_map(calls), **options)
-    assert calls and first.n_evaluations == 5 and first.n_cached == 0
+    known = {"n_s": 3, "n_c": 3, "tau": 2, "delay": 4, "pedal_output": "modes"}
+    first = select_representation(
+        training, recordings["validation"], map_fn=serial_map(calls), also=[known], **options
+    )
+    assert calls[3] == known and len(calls) == 6  # with the first iteration's batch
+    assert first.also[0]["point"] == known and first.also[0]["value"] == pytest.approx(0.3)
+    assert first.n_evaluations == 5 and first.n_cached == 0
     assert first.theta is not None and first.value == pytest.approx(0.1 * first.theta["n_s"])
     again: list[Any] = []
     second = select_representation(training, recordings["validation"], map_fn=serial_map(again), **options)

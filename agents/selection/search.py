@@ -58,7 +58,7 @@ class Selection:
     """What a selection found: ``theta`` (the best evaluated point), its ``value`` and ``result``,
         the ``start`` and its value, every evaluation in order (``history``: iteration, pair, side,
         point, value, sigma, completion, cached), counts, wall time (s), the settings used, and the
-    ``also`` points evaluated after the search (point, value, sigma, completion)."""
+    ``also`` points evaluated beside the search (point, value, sigma, completion)."""
 
     theta: Point | None
     value: float | None
@@ -190,9 +190,9 @@ def select_representation(
         :class:`~agents.selection.evaluation.EvaluationResult`; ``ray_address``: None starts a local Ray
         instance, an address joins that cluster; ``out``: the directory of the cache and
         ``selection.json`` (None: nothing written, nothing cached); ``map_fn``: instead of Ray (same
-        signature as :func:`hcs_gym.distributed.run_tasks`); ``also``: further points evaluated after the
-    search by the same settings and cache (:attr:`Selection.also`, e.g. a known theta to compare with).
-    ValueError on bad bounds before any training."""
+        signature as :func:`hcs_gym.distributed.run_tasks`); ``also``: further points evaluated with
+    the first iteration, by the same settings and cache (:attr:`Selection.also`, e.g. a known theta
+    to compare with). ValueError on bad bounds before any training."""
     began = time.perf_counter()
     settings = SearchSettings() if settings is None else settings
     value_of = objective_of(objective)
@@ -211,10 +211,13 @@ def select_representation(
     cached_keys = evaluator.cached_keys
     iteration = [0]
 
+    compared = [dict(p) for p in also]
+
     def evaluate(points: list[Point], run: MapFn) -> list[float | None]:
         iteration[0] += 1
-        measured = evaluator(points, run, f"SPSA iteration {iteration[0]}/{spsa.iterations}")
-        return [None if m is None else value_of(m) for m in measured]
+        extra = compared if iteration[0] == 1 else []  # with the first batch: the workers stay busy
+        measured = evaluator([*points, *extra], run, f"SPSA iteration {iteration[0]}/{spsa.iterations}")
+        return [None if m is None else value_of(m) for m in measured[: len(points)]]
 
     def summary(result: Any) -> Selection:
         history = []
@@ -266,8 +269,7 @@ def select_representation(
     runner, session = (map_fn, nullcontext()) if map_fn is not None else _ray_map(ray_address)
     with session:
         result = spsa.maximise(lambda points: evaluate(points, runner), parameters, first, on_iteration=save)
-        compared = [dict(p) for p in also]
-        measured = evaluator(compared, runner, "points compared") if compared else []
+    measured = [evaluator.results.get(key_of(p)) for p in compared]
     selection = summary(result)
     selection.also = [
         {"point": p, "value": None if m is None else value_of(m), **({} if m is None else m.to_dict())}
