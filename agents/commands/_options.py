@@ -559,12 +559,3 @@ _DELAY = int_in(0, EPISODE_STEPS, "steps")
 delay_argument.bounds = _DELAY.bounds  # type: ignore[attr-defined]
 deadband_argument.bounds = f"at most {STEER_LIMIT_RAD:g} rad"  # type: ignore[attr-defined]
 
-
-def add_ray_address_argument(parser: argparse.ArgumentParser) -> None:
-    """``--ray-address ADDRESS``: the Ray cluster to join (default None: a local instance)."""
-    parser.add_argument(
-        "--ray-address",
-        default=None,
-        metavar="ADDRESS",
-        help="Ray cluster to join: 'auto', 'host:6379' or 'ray://host:10001' (default: a local instance)",
-    )
