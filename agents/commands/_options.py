@@ -558,4 +558,3 @@ def deadband_argument(text: str) -> float | str:
 _DELAY = int_in(0, EPISODE_STEPS, "steps")
 delay_argument.bounds = _DELAY.bounds  # type: ignore[attr-defined]
 deadband_argument.bounds = f"at most {STEER_LIMIT_RAD:g} rad"  # type: ignore[attr-defined]
-
