@@ -23,8 +23,9 @@ records them):
 
 Targets: theta* within +-2 steps of the known delay and +-1 of the known tau for >= 4 of 5 presets;
 with theta*: sigma >= 0.9 x ceiling, completion >= 95 %, sigma(theta*) >= sigma(hand) for every
-preset; the test drivers >= 0.8 x ceiling. ``--scale`` times one SPSA iteration (its 2 evaluations)
-through Ray with 1 and with 2 single-threaded workers (target: >= 1.7x faster with 2).
+preset; the test drivers >= 0.8 x ceiling. ``--scale`` instead times one SPSA iteration (its 2
+evaluations, the first driver's hand theta and its delay + 1) through Ray with 1 and with 2
+single-threaded workers (target: >= 1.7x faster with 2).
 ``--write-recipe`` stores each preset's theta* in :data:`agents.compare.recipes.SELECTED_FILE`,
 which the preset recipe reads.
 
@@ -347,7 +348,7 @@ def main() -> int:
     parser = script_parser(__doc__)
     parser.add_argument("--drivers", nargs="+", default=list(PRESETS), metavar="NAME")
     parser.add_argument("--iterations", type=int, default=12, help="SPSA iterations (default 12)")
-    parser.add_argument("--scale", action="store_true", help="also time one iteration with 1 and 2 workers")
+    parser.add_argument("--scale", action="store_true", help="only time one iteration with 1 and 2 workers")
     parser.add_argument(
         "--write-recipe", action="store_true", help="store the presets' theta* for the recipe"
     )
@@ -361,6 +362,18 @@ def main() -> int:
         f"at the start: {machine_line()}; Pendulum-v1 {baseline:,.0f} steps/s (same-run baseline)", flush=True
     )
     roads = comparison_roads(args.roads, args.road_seed, 2000.0)
+    if args.scale:
+        name = args.drivers[0]
+        paths = datasets(name, args.out)
+        training = load_episodes([paths["train"], paths["perturbed"]])
+        validation = load_episodes(validation_dataset(name, args.out))
+        hand = start_point(training, search_parameters(min(e.commands.shape[0] for e in training)))
+        one, two = scale_figure(training, validation, hand)
+        verdict = "pass" if one / two >= SCALE_TARGET else "FAIL"
+        print(f"scale ({name}): one SPSA iteration (2 evaluations) {one:.1f} s with 1 worker, {two:.1f} s "
+              f"with 2: {one / two:.2f}x (>= {SCALE_TARGET}x): {verdict}")  # fmt: skip
+        print(f"at the end: {machine_line()}; Pendulum-v1 {pendulum_steps_per_s():,.0f} steps/s")
+        return 0
     rows, records = [], {}
     with ray_session(num_cpus=2):
         for name in args.drivers:
@@ -370,13 +383,6 @@ def main() -> int:
             (args.out / "records.json").write_text(json.dumps(records, indent=1, sort_keys=True) + "\n")
             if args.write_recipe:
                 write_recipe(records, args.iterations)
-    scale = None
-    if args.scale:
-        name = args.drivers[0]
-        paths = datasets(name, args.out)
-        training = load_episodes([paths["train"], paths["perturbed"]])
-        validation = load_episodes(validation_dataset(name, args.out))
-        scale = scale_figure(training, validation, records[name]["hand"])
     total_s = time.perf_counter() - began
     print(
         f"\ninput selection: {args.iterations} SPSA iterations, 5 hidden units and 1 km validation pieces "
@@ -391,11 +397,6 @@ def main() -> int:
                "wall: search + finals"]  # fmt: skip
     print(markdown_table(rows, columns))
     print("\n".join(verdicts(records)))
-    if scale is not None:
-        one, two = scale
-        verdict = "pass" if one / two >= SCALE_TARGET else "FAIL"
-        print(f"scale: one SPSA iteration (2 evaluations) {one:.1f} s with 1 worker, {two:.1f} s with 2: "
-              f"{one / two:.2f}x (>= {SCALE_TARGET}x): {verdict}")  # fmt: skip
     if args.write_recipe:
         print(f"theta* of the presets -> {SELECTED_FILE}")
     return 0
