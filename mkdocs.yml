@@ -38,6 +38,7 @@ nav:
       - The HCS agent and evaluation: hcs-agent.md
       - Input selection: input-selection.md
       - Baselines and comparison: baselines.md
+      - Distributed runs (Ray): distributed.md
       - Model yourself: model-yourself.md
   - Reproducing the article: reproducing.md
   - Benchmarks: benchmarks.md
