@@ -27,7 +27,8 @@ preset; the test drivers >= 0.8 x ceiling. ``--scale`` instead times one SPSA it
 evaluations, the first driver's hand theta and its delay + 1) through Ray with 1 and with 2
 single-threaded workers (target: >= 1.7x faster with 2).
 ``--write-recipe`` stores each preset's theta* in :data:`agents.compare.recipes.SELECTED_FILE`,
-which the preset recipe reads.
+which the preset recipe reads: theta* is *adopted* (replaces the hand theta) where the final figures
+measured it no worse than the hand recipe - worst seed's sigma / ceiling and completion.
 
     .venv/bin/python experiments/input_selection.py [--drivers stan oliver] [--iterations 12] [--scale]
 """
@@ -319,6 +320,13 @@ def verdicts(records: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
+def adopted(record_: dict[str, Any]) -> bool:
+    """Whether theta* replaces the hand theta in the recipe: measured no worse on the final figures
+    (worst seed's sigma / ceiling and completion)."""
+    sigma, completion = record_["sigma_over_ceiling"], record_["completion"]
+    return sigma["theta*"] >= sigma["hand"] and completion["theta*"] >= completion["hand"]
+
+
 def write_recipe(records: dict[str, dict[str, Any]], iterations: int) -> None:
     """Each preset's theta* (with the hand theta it replaced and how it was made) into the recipe file
     (the other presets' entries kept)."""
@@ -335,6 +343,8 @@ def write_recipe(records: dict[str, dict[str, Any]], iterations: int) -> None:
             "search_value": r["selection_value"],
             "replaced_search_value": r["hand_value"],
             "sigma_over_ceiling_worst_seed": r["sigma_over_ceiling"],
+            "completion_worst_seed": r["completion"],
+            "adopted": adopted(r),
         }
         for name, r in records.items()
         if name in PRESETS

@@ -217,3 +217,28 @@ def test_without_validation_the_model_me_split_chooses(recordings: dict[str, Pat
     assert any("split by the model-me rule" in note for note in notes)
     given = load_episodes(recordings["validation"])
     assert selection_runs(episodes[:4], given) == (episodes[:4], given, [])
+
+
+def test_the_preset_recipe_reads_the_adopted_theta(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from agents.compare import recipes
+
+    theta = {"n_s": 3, "n_c": 1, "tau": 2, "delay": 6, "pedal_output": "modes"}
+    presets = {"stan": {"theta": theta, "adopted": True}, "oliver": {"theta": theta, "adopted": False}}
+    path = tmp_path / "selected.json"
+    path.write_text(json.dumps({"made_by": "a test", "presets": presets}))
+    monkeypatch.setattr(recipes, "SELECTED_FILE", path)
+    recipes._selected.cache_clear()
+    try:
+        assert recipes.preset_representation("stan").to_dict() == {
+            **{k: theta[k] for k in theta if k != "pedal_output"},
+            "n_r": 15,
+        }
+        assert recipes.preset_agent("stan").pedal_output == "modes"
+        assert recipes.preset_representation("oliver") == recipes.hand_representation("oliver")
+        assert recipes.preset_agent("oliver").pedal_output == "continuous"
+        path.write_text("{not json")
+        recipes._selected.cache_clear()
+        with pytest.raises(ValueError, match="damaged selected representations"):
+            recipes.preset_representation("stan")
+    finally:
+        recipes._selected.cache_clear()

@@ -10,7 +10,9 @@ used for the HCS model and, unchanged, for the BC model of the same driver:
 * representation: theta = n_s, n_c, tau, delay and the pedal output chosen for the preset by the
   input selection (``experiments/input_selection.py --write-recipe``, :mod:`agents.selection`), read
   from the committed data file :data:`SELECTED_FILE` (with the hand theta it replaced, the search's
-  values and how it was made); a preset missing from it gets the hand recipe
+  values, the final figures and how it was made) where it is ``adopted`` - measured no worse than the
+  hand recipe on the worst training seed's sigma / ceiling and completion; a preset missing from it
+  or whose theta was not adopted gets the hand recipe
   (:func:`hand_representation`): n_s = n_c = 2, all 15 road points, tau = 1 (a decision every step),
   delay = the control delay :func:`agents.imitation.estimation.estimate_delay` reads off the
   preset's shipped demonstrations (:func:`preset_delay`; the same estimator a person's recordings
@@ -88,9 +90,10 @@ def _selected() -> dict[str, Any]:
 
 
 def selected_theta(name: str) -> dict[str, Any] | None:
-    """The theta the input selection chose for preset ``name`` (:data:`SELECTED_FILE`), or None."""
+    """The theta the input selection chose for preset ``name`` where it was adopted
+    (:data:`SELECTED_FILE`), else None."""
     entry = _selected().get(check_preset(name))
-    return None if entry is None else dict(entry["theta"])
+    return dict(entry["theta"]) if entry is not None and entry["adopted"] else None
 
 
 def preset_representation(name: str) -> InputRepresentation:
