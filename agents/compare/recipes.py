@@ -93,7 +93,7 @@ def selected_theta(name: str) -> dict[str, Any] | None:
     """The theta the input selection chose for preset ``name`` where it was adopted
     (:data:`SELECTED_FILE`), else None."""
     entry = _selected().get(check_preset(name))
-    return dict(entry["theta"]) if entry is not None and entry["adopted"] else None
+    return dict(entry["theta"]) if entry is not None and entry.get("adopted") is True else None
 
 
 def preset_representation(name: str) -> InputRepresentation:
