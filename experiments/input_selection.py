@@ -179,13 +179,20 @@ def sigma_ratios(
     return ceiling, {key: ratio(f["label"]) for key, f in finals.items()}
 
 
+def warm_up(_: int) -> None:
+    """A task that starts a worker and imports what an evaluation needs (before the timed tasks)."""
+    import agents.selection.evaluation  # noqa: F401
+
+
 def scale_figure(training: list[Any], validation: list[Any], point: dict[str, Any]) -> tuple[float, float]:
-    """(s with 1 worker, s with 2 workers) for one SPSA iteration's pair of evaluations."""
+    """(s with 1 worker, s with 2 workers) for one SPSA iteration's pair of evaluations, the workers
+    started and warmed up before the clock starts."""
     problem = make_problem(training, validation, SearchSettings())
     pair = [dict(point), {**point, "delay": point["delay"] + 1}]
     seconds = []
     for workers in (1, 2):
         with ray_session(num_cpus=workers):
+            run_tasks(warm_up, list(range(workers)))  # start the workers and import: not timed
             start = time.perf_counter()
             outcomes = run_tasks(lambda p: evaluate_point(problem, p), pair)
             seconds.append(time.perf_counter() - start)
