@@ -36,6 +36,7 @@ nav:
       - Cascade learning: cascade.md
       - Similarity: similarity.md
       - The HCS agent and evaluation: hcs-agent.md
+      - Input selection: input-selection.md
       - Baselines and comparison: baselines.md
       - Distributed runs (Ray): distributed.md
       - Model yourself: model-yourself.md

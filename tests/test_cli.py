@@ -22,6 +22,7 @@ COMMANDS = (
     "record",
     "replay",
     "rollout",
+    "select",
     "similarity",
     "teach",
     "train",
