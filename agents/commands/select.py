@@ -54,28 +54,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from agents.commands._selection import run_selection
     from agents.imitation.demonstrations import load_episodes
-    from agents.selection import SearchSettings, select_representation
-    from agents.selection.runs import selection_runs
+    from agents.selection import SearchSettings
     from agents.selection.search import SELECTION_FILE
-    from agents.spsa import SPSA
 
     check_writable_dir(args.out, "--out")
-    skip = args.skip_damaged
-    episodes = load_episodes(args.recordings, skip_damaged=skip)
-    validation = None if args.validation is None else load_episodes(args.validation, skip_damaged=skip)
-    training, validation, notes = selection_runs(episodes, validation)
-    for note in notes:
-        print(note)
-    selection = select_representation(
-        training,
-        validation,
-        spsa=SPSA(iterations=args.iterations, seed=args.seed),
-        settings=SearchSettings(hidden_units=args.hidden, seed=args.seed),
-        ray_address=args.ray_address,
-        out=args.out,
-        progress=not args.quiet,
-    )
-    print(selection.describe())
+    episodes = load_episodes(args.recordings, skip_damaged=args.skip_damaged)
+    settings = SearchSettings(hidden_units=args.hidden, seed=args.seed)
+    selection = run_selection(args, episodes, args.iterations, settings, args.out)
     print(f"→ {args.out / SELECTION_FILE}")
     return 0 if selection.theta is not None else 1

@@ -136,31 +136,16 @@ def fit_and_save(
 
 def selected(args: argparse.Namespace, episodes: Sequence[EpisodeLike]) -> tuple[dict[str, Any], Any]:
     """(the HCS keyword arguments theta* gives, the selection) of ``--representation auto``."""
-    from agents.imitation.demonstrations import load_episodes
-    from agents.selection import SearchSettings, representation_of, select_representation
-    from agents.selection.runs import selection_runs
+    from agents.commands._selection import run_selection
+    from agents.selection import SearchSettings, representation_of
     from agents.selection.space import PEDAL
-    from agents.spsa import SPSA
 
-    skip = args.skip_damaged
-    validation = None if args.validation is None else load_episodes(args.validation, skip_damaged=skip)
-    training, validation, notes = selection_runs(episodes, validation)
-    for note in notes:
-        print(note)
-    selection = select_representation(
-        training,
-        validation,
-        spsa=SPSA(iterations=args.selection_iterations, seed=args.seed),
-        settings=SearchSettings(
-            hidden_units=min(args.hidden, SearchSettings.hidden_units),
-            seed=args.seed,
-            steer_deadband=args.steer_deadband,
-        ),
-        ray_address=args.ray_address,
-        out=selection_dir(args.out),
-        progress=not args.quiet,
+    settings = SearchSettings(
+        hidden_units=min(args.hidden, SearchSettings.hidden_units),
+        seed=args.seed,
+        steer_deadband=args.steer_deadband,
     )
-    print(selection.describe())
+    selection = run_selection(args, episodes, args.selection_iterations, settings, selection_dir(args.out))
     if selection.theta is None:
         raise ValueError("the input selection found no representation: every evaluation failed")
     theta = selection.theta
