@@ -87,7 +87,7 @@ class SpeedLoop:
         return force, integral
 
 
-class _DelayedDriver:
+class DelayedDriver:
     """Shared SB3 machinery: keep the history, perceive o_{k - delay}, hold the start command until
     the first perception, add motor noise; subclasses give :meth:`_decide`."""
 
@@ -156,7 +156,7 @@ def _visual_angle(observations: np.ndarray, distance_m: np.ndarray) -> np.ndarra
     return np.arctan2(point[:, 1], point[:, 0])
 
 
-class TwoPointDriver(_DelayedDriver):
+class TwoPointDriver(DelayedDriver):
     """Salvucci & Gray's two-point steering (module docstring) on the perceived o_{k - delay}:
     ``delta_k = delta_{k-1} + k_far d(theta_far) + k_near d(theta_near) + k_int theta_near dt`` plus
     motor noise ``steer_noise_rad`` per step (a random walk of the hands, corrected by the loop);
@@ -203,7 +203,7 @@ class TwoPointDriver(_DelayedDriver):
         return np.column_stack([steer, force + self.force_noise_n * noise[:, 1]]), memory
 
 
-class IntermittentDriver(_DelayedDriver):
+class IntermittentDriver(DelayedDriver):
     """An act-then-wait driver (module docstring) on the perceived o_{k - delay}.
 
     When waiting is over (``refractory_s`` after the last move ended) it checks the path: if the
@@ -281,14 +281,14 @@ class IntermittentDriver(_DelayedDriver):
         return command, memory
 
 
-TEST_DRIVERS: dict[str, type[_DelayedDriver]] = {
+TEST_DRIVERS: dict[str, type[DelayedDriver]] = {
     "two_point": TwoPointDriver,
     "intermittent": IntermittentDriver,
 }
 """The test drivers by name (default parameters: delays 10 and 7 steps)."""
 
 
-def make_test_driver(name: str, seed: int = 0, **params: Any) -> _DelayedDriver:
+def make_test_driver(name: str, seed: int = 0, **params: Any) -> DelayedDriver:
     """Test driver ``name`` (:data:`TEST_DRIVERS`) with motor-noise seed ``seed`` and ``params``."""
     if name not in TEST_DRIVERS:
         raise ValueError(f"unknown test driver {name!r}; test drivers: {', '.join(TEST_DRIVERS)}")

@@ -6,13 +6,25 @@ number of steps D such that the command u_{k+D} is decided from the observation 
 deadband off the data"), by the driver's answer to perturbation pulses.
 
 In perturbed recordings (``intended_commands`` stored) the pulses p = applied - intended steering
-are exogenous: no driver can see a pulse begun at step k before o_{k+1}, so a driver of delay D
+are exogenous (except where the applied steering is clipped at the limit: those steps count as no
+edge): no driver can see a pulse begun at step k before o_{k+1}, so a driver of delay D
 first answers it at step k + 1 + D. The intended steering's change is regressed on its own last
 :data:`AR_STEPS` changes and on the pulse edges (changes of p) 0 .. :data:`MAX_LAG_STEPS` steps
 before - an ARX model: the AR terms whiten the driver's smooth steering, so the pulse terms'
 t-statistics are honest - and the first lag j >= 1 whose |t| reaches :data:`Z_CRITICAL` is the
 onset: D = j - 1. It reads only the steering (keyboard ramps and abrupt corrections alike), not the
 first change after reset (for a person, the first key press).
+
+A response that grows from its onset (a driver who steers on where the road lies ahead rather than
+on the yaw rate, or whose hands lag) stays below :data:`Z_CRITICAL` for its first lags, so the first
+strong lag j* comes late. For a driver who decides every step (T = 1) the onset is therefore
+extrapolated back: a hinge ``b_j = c_1 [j > D] + c_2 (j - D)_+`` (a step and a ramp from D + 1) is
+fitted to the pulse coefficients of lags 1 .. j* + :data:`ONSET_WINDOW_STEPS`, weighted by their
+standard errors, over D = 0 .. j* - 1; the best D is the delay and half the range of the D whose
+weighted squared error is within :data:`ONSET_CHI2_MARGIN` of the best is its uncertainty (at least
+half a step). A sharp answer (the presets') fits a step at D = j* - 1, the first strong lag's reading.
+On the tuning drivers (:mod:`agents.tuning_drivers`) it halves, but does not remove, the late
+reading of slowly growing answers (docs, "Reading a driver's delay and deadband off the data").
 
 A driver who holds each decision for T steps (:func:`hold_steps`: the commonest run of unchanged
 commands) answers a pulse at the first decision after k + 1 + D, i.e. 0 .. T - 1 steps late: the
@@ -35,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agents.imitation.demonstrations import EpisodeSource, load_episodes, steer_deadband
+from hcs_gym.layout import STEER_LIMIT_RAD
 from hcs_gym.representation import EpisodeLike
 
 MAX_LAG_STEPS = 60
@@ -47,6 +60,10 @@ FALLBACK_DELAY_STEPS = 0
 """The delay used when the recordings show no clear response (the representation's default)."""
 PULSE_THRESHOLD_RAD = 1e-5
 """Smallest change of applied - intended steering taken as a pulse edge (below: float32 rounding)."""
+ONSET_WINDOW_STEPS = 10
+"""Lags past the first strong one on which the growing answer is extrapolated back to its onset."""
+ONSET_CHI2_MARGIN = 4.0
+"""Weighted squared error above the best onset's within which an onset is still plausible (about 2 sigma)."""
 REGULAR_SHARE = 0.95
 """Share of decisions on one phase of the hold clock for it to count as a clock."""
 
@@ -115,9 +132,20 @@ def hold_steps(episodes: Sequence[EpisodeLike]) -> tuple[int, bool, int]:
     return hold, bool(phases[phase] >= REGULAR_SHARE * phases.sum()), phase
 
 
-def _pulse_response(episodes: Sequence[EpisodeLike]) -> tuple[int, float] | None:
-    """(onset lag j, |t| there) of the intended steering's answer to the steering pulses, or None
-    when no episode is perturbed or no lag 1 .. MAX_LAG_STEPS reaches Z_CRITICAL (module docstring)."""
+@dataclass(frozen=True)
+class _Response:
+    """The pulse coefficients b_j (lags 0 .. MAX_LAG_STEPS), their standard errors, the first lag
+    whose |t| reaches Z_CRITICAL and that |t|."""
+
+    coef: np.ndarray
+    se: np.ndarray
+    strong: int
+    quality: float
+
+
+def _pulse_response(episodes: Sequence[EpisodeLike]) -> _Response | None:
+    """The intended steering's answer to the steering pulses (module docstring), or None when no
+    episode is perturbed or no lag 1 .. MAX_LAG_STEPS reaches Z_CRITICAL."""
     first = max(MAX_LAG_STEPS, AR_STEPS)
     n_terms = MAX_LAG_STEPS + 1 + AR_STEPS
     gram, moment, total, count, pulsed = np.zeros((n_terms, n_terms)), np.zeros(n_terms), 0.0, 0, False
@@ -126,7 +154,8 @@ def _pulse_response(episodes: Sequence[EpisodeLike]) -> tuple[int, float] | None
             continue
         intended, applied = _steering(episode)
         pulse = np.diff(applied[:, 0] - intended[:, 0], prepend=0.0)
-        pulse[np.abs(pulse) < PULSE_THRESHOLD_RAD] = 0.0
+        clipped = np.abs(applied[:, 0]) >= STEER_LIMIT_RAD - PULSE_THRESHOLD_RAD
+        pulse[(np.abs(pulse) < PULSE_THRESHOLD_RAD) | clipped | np.r_[False, clipped[:-1]]] = 0.0
         change = np.diff(intended[:, 0], prepend=intended[0, 0])
         n = change.size
         if n <= first or not np.any(pulse):
@@ -150,7 +179,28 @@ def _pulse_response(episodes: Sequence[EpisodeLike]) -> tuple[int, float] | None
     t = np.abs(coef[: MAX_LAG_STEPS + 1]) / se
     t[0] = 0.0  # a pulse begun at step k is first seen in o_{k+1}
     strong = np.flatnonzero(t >= Z_CRITICAL)
-    return (int(strong[0]), float(t[strong[0]])) if strong.size else None
+    if not strong.size:
+        return None
+    return _Response(coef[: MAX_LAG_STEPS + 1], se, int(strong[0]), float(t[strong[0]]))
+
+
+def extrapolated_onset(coef: np.ndarray, se: np.ndarray, strong: int) -> tuple[int, float]:
+    """(D, uncertainty in steps): the last silent lag of an answer that grows from lag D + 1, by the
+    hinge fit of the module docstring on lags 1 .. ``strong`` + ONSET_WINDOW_STEPS (``strong``: the
+    first lag whose |t| reaches Z_CRITICAL; ``coef``, ``se``: the pulse coefficients by lag)."""
+    lags = np.arange(1, min(strong + ONSET_WINDOW_STEPS, coef.size - 1) + 1)
+    weight = 1.0 / se[lags]
+    target = coef[lags] * weight
+    errors = []
+    for silent in range(strong):
+        ramp = np.maximum(lags - silent, 0).astype(np.float64)
+        design = np.column_stack([lags > silent, ramp, ramp**2]).astype(np.float64)
+        design *= weight[:, None]
+        fit, *_ = np.linalg.lstsq(design, target, rcond=None)
+        errors.append(float(np.sum((target - design @ fit) ** 2)))
+    error = np.asarray(errors)
+    plausible = np.flatnonzero(error <= error.min() + ONSET_CHI2_MARGIN)
+    return int(error.argmin()), max(0.5, (plausible.max() - plausible.min()) / 2.0)
 
 
 def estimate_delay(episodes: EpisodeSource | Iterable[EpisodeSource]) -> DelayEstimate:
@@ -168,9 +218,11 @@ def estimate_delay(episodes: EpisodeSource | Iterable[EpisodeSource]) -> DelayEs
         )
         warnings.warn(message, UserWarning, stacklevel=2)
         return DelayEstimate(FALLBACK_DELAY_STEPS, float("nan"), "fallback", 0.0, hold, clocked, message)
-    onset, quality = response
+    onset, quality = response.strong, response.quality
     centre = onset - 1 - (hold - 1) / 2.0
-    if clocked:
+    if hold == 1:
+        steps, uncertainty = extrapolated_onset(response.coef, response.se, onset)
+    elif clocked:
         steps = phase + hold * int(np.round((centre - phase) / hold))
         uncertainty = 0.5
     else:
