@@ -18,7 +18,8 @@ from agents.imitation.demonstrations import steer_deadband
 from agents.imitation.estimation import FALLBACK_DELAY_STEPS, estimate_deadband, estimate_delay, hold_steps
 from agents.scripted import PRESETS
 from agents.test_drivers import TEST_DRIVERS, make_test_driver
-from hcs_gym.layout import OBS_SIZE
+from agents.tuning_drivers import TUNING_DRIVERS, make_tuning_driver
+from hcs_gym.layout import OBS_SIZE, STEER_LIMIT_RAD
 from hcs_gym.recording import DriverInfo, record
 
 
@@ -96,7 +97,7 @@ def test_a_delayed_answer_to_pulses_is_found() -> None:
     assert estimate.steps == delay and estimate.method == "perturbation response"
 
 
-@pytest.mark.xfail(strict=True, reason="measured once: 2 x 600 m perturbed runs give delay 1 for 10")
+@pytest.mark.xfail(strict=True, reason="measured once: 2 x 600 m perturbed runs give 14 +/- 4.5 for 10")
 def test_a_test_driver_delay_is_recovered(tmp_path: Path) -> None:
     driver = make_test_driver("two_point", seed=1)
     runs = record(
@@ -110,6 +111,46 @@ def test_a_test_driver_delay_is_recovered(tmp_path: Path) -> None:
         progress=False,
     )
     assert abs(estimate_delay(runs).steps - driver.delay_steps) <= 1
+
+
+def test_a_slowly_growing_answer_is_extrapolated_back_to_its_onset() -> None:
+    """An answer that grows as a ramp from 7 steps after a pulse is seen (a driver steering on where
+    the road lies ahead): its first strong lag comes late, its extrapolated onset does not."""
+    rng = np.random.default_rng(7)
+    n, delay = 12000, 6
+    pulse = pulses(n, 8)
+    edges = np.diff(pulse, prepend=0.0)
+    answer = np.convolve(edges, -0.002 * np.minimum(np.arange(40), 12.0))[:n]
+    change = np.r_[np.zeros(delay + 1), answer[: n - delay - 1]] + rng.normal(0.0, 2e-4, n)
+    steer = np.cumsum(change)
+    estimate = estimate_delay([arrays(steer, steer + pulse)])
+    assert abs(estimate.steps - delay) <= 1 and estimate.uncertainty_steps >= 0.5
+
+
+def test_steering_clipped_at_the_limit_is_no_pulse() -> None:
+    """Where the applied steering is clipped, applied - intended follows the driver, not the pulses."""
+    rng = np.random.default_rng(9)
+    n = 8000
+    steer = 0.19 + rng.normal(0.0, 0.01, n)  # answers nothing, often beyond the limit
+    applied = np.clip(steer + pulses(n, 10), -STEER_LIMIT_RAD, STEER_LIMIT_RAD)
+    with pytest.warns(UserWarning, match="no clear delay"):
+        assert estimate_delay([arrays(steer, applied)]).method == "fallback"
+
+
+def test_tuning_drivers_are_batched_like_single_cars_and_drive_their_delay() -> None:
+    rng = np.random.default_rng(11)
+    obs = rng.normal(0.0, 1.0, (2, OBS_SIZE)).astype(np.float32)
+    obs[:, 1] = 20.0
+    obs[:, 5:20] = np.arange(1, 16) * 100.0 / 15.0
+    for name in TUNING_DRIVERS:
+        driver = make_tuning_driver(name, seed=5)
+        batch, _ = driver.predict(obs)
+        single = [driver.predict(o)[0] for o in obs]
+        np.testing.assert_array_equal(batch, np.stack(single))
+        np.testing.assert_array_equal(batch, obs[:, 3:5])  # nothing perceived yet
+        assert driver.params["delay_steps"] == TUNING_DRIVERS[name][1]["delay_steps"]
+    with pytest.raises(ValueError, match="unknown tuning driver"):
+        make_tuning_driver("nobody")
 
 
 def test_test_drivers_are_batched_like_single_cars_and_hold_until_they_perceive() -> None:
