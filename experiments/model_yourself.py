@@ -1,15 +1,16 @@
 """The "model yourself" recipe on drivers it was not tuned on: completion, speed and sigma / ceiling.
 
 For each driver of ``--drivers`` (the scripted presets by default; test drivers by name, through
-:func:`agents.test_drivers.make_test_driver`), an HCS model is made
-by the recipe a person gets from ``hcs-gym model-me``: the control delay and steering deadband read
-off the driver's demonstrations (:func:`agents.model_me.training.estimated_settings`), then
-:func:`agents.model_me.training.personal_agent` (n_s = n_c = 2, n_r = 15, tau = 1, at most 10 hidden
-units) - no setting chosen per driver. The demonstrations are recorded as the presets' shipped ones
-are (``recordings/make_recordings.py``: ``train`` 3 clean 2 km runs on roads 100-102, motor-noise
-seed 1; ``perturbed`` 1 run from rest on road 103 with the recipe's pulses; ``test`` 3 clean runs on
-roads 200-202, motor-noise seed 2) - the presets' shipped datasets themselves, other drivers'
-recorded under ``--out``. The model trains on ``train`` + ``perturbed``, for each ``--train-seeds``.
+:func:`agents.test_drivers.make_test_driver`), an HCS model is made by the recipe a person gets from
+``hcs-gym model-me``: the control delay and steering deadband read off the driver's demonstrations
+(:func:`agents.model_me.training.estimated_settings`, with the state history that covers an
+uncertain delay), then :func:`agents.model_me.training.personal_agent` (n_c = 2, n_r = 15, tau = 1,
+at most 10 hidden units) - no setting chosen per driver. The demonstrations are recorded as the
+presets' shipped ones are (``recordings/make_recordings.py``: ``train`` 3 clean 2 km runs on roads
+100-102, motor-noise seed 1; ``perturbed`` 1 run from rest on road 103 with the recipe's pulses;
+``test`` 3 clean runs on roads 200-202, motor-noise seed 2) - the presets' shipped datasets
+themselves, other drivers' recorded under ``--out``. The model trains on ``train`` + ``perturbed``,
+for each ``--train-seeds``.
 
 Figures per driver (means over the training seeds):
 
@@ -37,7 +38,7 @@ from agents.compare.recipes import preset_agent, shipped_demonstrations
 from agents.compare.scoring import comparison_roads
 from agents.imitation.demonstrations import steer_deadband
 from agents.imitation.hcs import HCSAgent
-from agents.model_me.training import estimated_settings, personal_agent
+from agents.model_me.training import HISTORY, estimated_settings, personal_agent
 from agents.scripted import PRESETS, preset
 from agents.test_drivers import make_test_driver
 from hcs_gym.recording import DriverInfo, load, record
@@ -109,21 +110,26 @@ def main() -> int:
     notes, driver_speed = [], {}
     for name in args.drivers:
         demonstrations = load(paths[name]["train"]) + load(paths[name]["perturbed"])
-        delay, deadband, _ = estimated_settings(demonstrations)
+        settings = estimated_settings(demonstrations)
+        delay, deadband = settings.delay_steps, settings.deadband_rad
         _, driver_speed[name], _ = closed_loop(driver_policy(name, DRIVER_NOISE_SEED), roads)
         recipes = ["estimated"] + (["known"] if name in PRESETS else [])
-        same = name in PRESETS and (delay, deadband) == (
+        same = name in PRESETS and (delay, settings.state_history, deadband) == (
             PRESETS[name].delay_steps,
+            HISTORY,
             steer_deadband(demonstrations),
         )
         known = f", known delay {PRESETS[name].delay_steps}" if name in PRESETS else ""
         notes.append(
-            f"{name}: estimated delay {delay} steps{known}, deadband {deadband:.4f} rad"
+            f"{name}: {settings.notes[0]}{known}; model delay {delay}, n_s {settings.state_history}, "
+            f"deadband {deadband:.4f} rad"
             + (" (the known settings: one fit serves both recipes)" if same else "")
         )
         for seed in args.train_seeds:
             fitted: dict[str, HCSAgent] = {}
-            fitted["estimated"] = personal_agent(delay, deadband, seed, args.hidden).fit(demonstrations)
+            fitted["estimated"] = personal_agent(
+                delay, deadband, seed, args.hidden, settings.state_history
+            ).fit(demonstrations)
             if "known" in recipes:
                 overrides = {} if args.hidden is None else {"max_hidden_units": args.hidden}
                 fitted["known"] = (

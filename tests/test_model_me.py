@@ -11,6 +11,7 @@ import pygame
 import pytest
 
 from agents.cli import main
+from agents.imitation.estimation import DelayEstimate
 from agents.model_me.split import (
     EARLY_OFF_ROAD_S,
     MIN_RUN_M,
@@ -18,6 +19,7 @@ from agents.model_me.split import (
     runs_missing,
     split_runs,
 )
+from agents.model_me.training import FALLBACK_SPAN_STEPS, HISTORY, covering_history, personal_agent
 from agents.scripted import LaneKeepingDriver
 from hcs_gym.layout import DT_S, OBS_STEER, OBS_V_ETA
 from hcs_gym.recording import load, session
@@ -210,3 +212,14 @@ def test_without_a_display_and_without_headless_it_refuses(
     assert main(["model-me", "--name", "ann", "--out", str(tmp_path / "me")]) == 2
     assert "--headless" in capsys.readouterr().err
     assert not (tmp_path / "me").exists()
+
+
+def test_an_uncertain_delay_is_covered_by_the_state_history() -> None:
+    exact = DelayEstimate(8, 0.5, "perturbation response", 20.0)
+    assert covering_history(exact) == (8, HISTORY)  # read to the step: the presets' recipe
+    assert covering_history(DelayEstimate(9, 2.0, "perturbation response", 5.0)) == (6, 8)  # 6 .. 13 back
+    assert covering_history(DelayEstimate(1, 1.5, "perturbation response", 5.0)) == (0, 5)
+    fallback = DelayEstimate(0, float("nan"), "fallback", 0.0, warning="no clear delay")
+    assert covering_history(fallback) == (0, HISTORY + FALLBACK_SPAN_STEPS)
+    agent = personal_agent(6, 0.0, hidden=2, state_history=8)
+    assert (agent.representation.delay, agent.representation.n_s, agent.representation.n_c) == (6, 8, 2)
