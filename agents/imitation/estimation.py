@@ -18,13 +18,14 @@ first change after reset (for a person, the first key press).
 A response that grows from its onset (a driver who steers on where the road lies ahead rather than
 on the yaw rate, or whose hands lag) stays below :data:`Z_CRITICAL` for its first lags, so the first
 strong lag j* comes late. For a driver who decides every step (T = 1) the onset is therefore
-extrapolated back: a hinge ``b_j = c_1 [j > D] + c_2 (j - D)_+`` (a step and a ramp from D + 1) is
-fitted to the pulse coefficients of lags 1 .. j* + :data:`ONSET_WINDOW_STEPS`, weighted by their
-standard errors, over D = 0 .. j* - 1; the best D is the delay and half the range of the D whose
-weighted squared error is within :data:`ONSET_CHI2_MARGIN` of the best is its uncertainty (at least
-half a step). A sharp answer (the presets') fits a step at D = j* - 1, the first strong lag's reading.
-On the tuning drivers (:mod:`agents.tuning_drivers`) it halves, but does not remove, the late
-reading of slowly growing answers (docs, "Reading a driver's delay and deadband off the data").
+extrapolated back: ``b_j = c_1 [j > D] + c_2 (j - D)_+ + c_3 (j - D)_+^2`` (a step, a ramp and a
+parabola from D + 1) is fitted to the pulse coefficients of lags 1 .. j* +
+:data:`ONSET_WINDOW_STEPS`, weighted by their standard errors, over D = 0 .. j* - 1; the best D is
+the delay and half the range of the D whose weighted squared error is within
+:data:`ONSET_CHI2_MARGIN` of the best is its uncertainty (at least half a step). A sharp answer (the
+presets') fits a step at D = j* - 1, the first strong lag's reading. On the tuning drivers
+(:mod:`agents.tuning_drivers`) it shortens, but does not remove, the late reading of slowly growing
+answers (docs, "Reading a driver's delay and deadband off the data").
 
 A driver who holds each decision for T steps (:func:`hold_steps`: the commonest run of unchanged
 commands) answers a pulse at the first decision after k + 1 + D, i.e. 0 .. T - 1 steps late: the
@@ -73,7 +74,8 @@ class DelayEstimate:
     """A driver's delay read off its recordings (module docstring).
 
     ``steps``: the representation's ``delay``; ``uncertainty_steps``: its standard uncertainty
-    (onset resolution and, for a held driver without a clock, the spread over the hold);
+    (onset resolution, the extrapolated onset's plausible range and, for a held driver without a
+    clock, the spread over the hold);
     ``method``: "perturbation response", "least squares" or "fallback"; ``peak_quality``: the
     response's strength in standard errors (|t| of the onset, or the best lag's margin below the
     median residual) - at least :data:`Z_CRITICAL` unless the fallback was used; ``hold_steps``: the
