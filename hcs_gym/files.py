@@ -39,6 +39,12 @@ class ModelFileError(ValueError):
     """A saved model file is missing, damaged, foreign, or of another format version (names the file)."""
 
 
+ZIP_MAGIC = b"PK\x03\x04"
+"""The first bytes of every npz archive (a zip file's local header)."""
+NPY_MAGIC = b"\x93NUMPY"
+"""The first bytes of a lone .npy array."""
+
+
 def write_model_file(
     path: str | os.PathLike[str],
     format_name: str,
@@ -89,6 +95,12 @@ def read_model_file(
     if not path.is_file():
         raise error(f"{path}: no such {what} file")
     try:
+        with path.open("rb") as file:
+            start = file.read(len(NPY_MAGIC))
+        if start.startswith(NPY_MAGIC):
+            raise ValueError("one array, not an npz archive")
+        if not start.startswith(ZIP_MAGIC):  # numpy would call any other file "pickled data"
+            raise ValueError(f"not an npz archive: it starts with {start!r}")
         data = np.load(path, mmap_mode="r", allow_pickle=False)  # a lone .npy is mapped, not read
         if not isinstance(data, NpzFile):
             raise ValueError("one array, not an npz archive")

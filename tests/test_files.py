@@ -85,8 +85,11 @@ def test_missing_damaged_and_pickled_files_are_refused(tmp_path: Path) -> None:
     with pytest.raises(ToyFileError, match=r"absent\.npz: no such toy model file"):
         _read(tmp_path / "absent.npz")
     (tmp_path / "garbage.npz").write_bytes(b"not a zip file")
-    with pytest.raises(ToyFileError, match=r"garbage\.npz: not a readable toy model file"):
+    with pytest.raises(ToyFileError, match=r"garbage\.npz: not a readable toy model file") as refused:
         _read(tmp_path / "garbage.npz")
+    # a text file is named for what it is, never "pickled data" with advice to load it unsafely
+    assert "not an npz archive: it starts with b'not a '" in str(refused.value)
+    assert "pickle" not in str(refused.value)
     np.save(tmp_path / "one.npy", np.zeros(3))
     with pytest.raises(ToyFileError, match=r"one\.npy: not a readable toy model file \(one array"):
         _read(tmp_path / "one.npy")
