@@ -55,7 +55,7 @@ from agents.selection.evaluation import evaluate_point, make_problem
 from agents.selection.space import PEDAL, search_parameters
 from agents.spsa import SPSA
 from hcs_gym.distributed import ray_session, run_tasks
-from hcs_gym.recording import DriverInfo, load, record
+from hcs_gym.recording import DriverInfo, record_unless_complete
 from hcs_gym.recording.shipped import SHIPPED_ROAD_LENGTH_M
 from hcs_gym.reporting import (
     add_out_argument,
@@ -90,18 +90,14 @@ SCALE_TARGET = 1.7
 
 def validation_dataset(name: str, out: Path) -> Path:
     """The driver's validation runs (module docstring) under ``out``: reused when complete."""
-    path = out / f"{name}-validation-v0"
-    if path.exists() and len(load(path)) == VALIDATION_EPISODES:
-        return path
     driver = driver_policy(name, VALIDATION_NOISE_SEED)
-    return record(
+    return record_unless_complete(
         driver,
         DriverInfo.of(driver, name, "scripted"),
-        path,
+        out / f"{name}-validation-v0",
         n_episodes=VALIDATION_EPISODES,
         road_seed=VALIDATION_ROAD_SEED,
         road_length_m=SHIPPED_ROAD_LENGTH_M,
-        mode="overwrite" if path.exists() else "create",
         progress=False,
     )
 

@@ -41,7 +41,7 @@ from agents.imitation.hcs import HCSAgent
 from agents.model_me.training import HISTORY, estimated_settings, personal_agent
 from agents.scripted import PRESETS, preset
 from agents.test_drivers import make_test_driver
-from hcs_gym.recording import DriverInfo, load, record
+from hcs_gym.recording import DriverInfo, load, record_unless_complete
 from hcs_gym.recording.shipped import SHIPPED_ROAD_LENGTH_M, SPLIT_RECIPES, shipped_dataset
 from hcs_gym.reporting import (
     add_out_argument,
@@ -72,22 +72,18 @@ def datasets(name: str, out: Path) -> dict[str, Path]:
         return {split: shipped_dataset(name, split) for split in ("train", "perturbed", "test")}
     paths = {}
     for split_name, split in SPLIT_RECIPES.items():
-        path = out / f"{name}-{split_name}-v0"
-        if not path.exists() or len(load(path)) != split.episodes:
-            driver = driver_policy(name, split.noise_seed)
-            record(
-                driver,
-                DriverInfo.of(driver, name, "scripted"),
-                path,
-                n_episodes=split.episodes,
-                road_seed=split.road_seed,
-                road_length_m=SHIPPED_ROAD_LENGTH_M,
-                mode="overwrite" if path.exists() else "create",
-                perturbation=split.perturbation,
-                env_kwargs=split.env_kwargs,
-                progress=False,
-            )
-        paths[split_name] = path
+        driver = driver_policy(name, split.noise_seed)
+        paths[split_name] = record_unless_complete(
+            driver,
+            DriverInfo.of(driver, name, "scripted"),
+            out / f"{name}-{split_name}-v0",
+            n_episodes=split.episodes,
+            road_seed=split.road_seed,
+            road_length_m=SHIPPED_ROAD_LENGTH_M,
+            perturbation=split.perturbation,
+            env_kwargs=split.env_kwargs,
+            progress=False,
+        )
     return paths
 
 

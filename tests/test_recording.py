@@ -23,6 +23,7 @@ from hcs_gym.recording import (
     Perturbation,
     load,
     record,
+    record_unless_complete,
     replay,
 )
 from hcs_gym.recording.recorder import commit, open_dataset, random_road_options
@@ -112,6 +113,28 @@ def test_record_replays_exactly_with_and_without_perturbations(tmp_path):
         reports = replay(tmp_path / name)
         assert [r.index for r in reports] == [0, 1]
         assert all(r.exact and r.max_state_diff == 0.0 for r in reports), reports
+
+
+def test_a_complete_dataset_is_reused_and_a_short_or_damaged_one_recorded_again(tmp_path):
+    def again(n_episodes: int):
+        return record_unless_complete(
+            LaneKeepingDriver(),
+            DRIVER,
+            tmp_path / "d",
+            n_episodes=n_episodes,
+            road_seed=40,
+            road_length_m=ROAD_M,
+            progress=False,
+        )
+
+    path = again(1)
+    written = (path / "data" / "episodes" / "episode_00000.hdf5").stat().st_mtime_ns
+    assert (
+        again(1) == path and (path / "data" / "episodes" / "episode_00000.hdf5").stat().st_mtime_ns == written
+    )
+    assert len(load(again(2))) == 2  # too few episodes: recorded afresh with two
+    (path / "data" / "episodes" / "episode_00001.hdf5").write_bytes(b"damaged")
+    assert len(load(again(2))) == 2  # damaged: recorded again, not an error
 
 
 def test_perturbations_are_applied_and_the_intended_command_is_kept(tmp_path):

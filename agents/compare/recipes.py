@@ -39,7 +39,7 @@ from typing import Any
 from agents.imitation.estimation import DelayEstimate, estimate_delay
 from agents.imitation.hcs import HCSAgent
 from agents.scripted import PRESETS, preset
-from hcs_gym.recording import DatasetError, DriverInfo, load, record
+from hcs_gym.recording import DriverInfo, record_unless_complete
 from hcs_gym.recording.perturbation import DEMONSTRATION_PERTURBATION
 from hcs_gym.recording.shipped import shipped_dataset
 from hcs_gym.representation import InputRepresentation
@@ -139,22 +139,14 @@ def demonstrations(
 ) -> Path:
     """The perturbed demonstrations of preset ``name`` in the dataset ``out``: reused when ``out``
     already holds ``n_episodes`` readable episodes, else (re)recorded."""
-    out = Path(out)
-    if out.exists():
-        try:
-            if len(load(out)) == n_episodes:
-                return out
-        except DatasetError:
-            pass  # an interrupted or foreign dataset: record it again
     driver = preset(check_preset(name), seed=DEMONSTRATION_NOISE_SEED)
-    return record(
+    return record_unless_complete(
         driver,
         DriverInfo.of(driver, name, "scripted"),
         out,
         n_episodes=n_episodes,
         road_seed=DEMONSTRATION_ROAD_SEED,
         road_length_m=road_length_m,
-        mode="overwrite" if out.exists() else "create",
         perturbation=DEMONSTRATION_PERTURBATION,
         progress=progress,
     )

@@ -45,6 +45,7 @@ _EXPORTS = {
     "import_log": "log_import",
     "load": "loader",
     "record": "recorder",
+    "record_unless_complete": "recorder",
     "replay": "replayer",
     "replay_episode": "replayer",
     "require_env_recording": "loader",

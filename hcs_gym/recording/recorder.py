@@ -30,7 +30,8 @@ import numpy as np
 
 import hcs_gym
 from hcs_gym.layout import STATE_SLICE
-from hcs_gym.recording.loader import INTENDED_ACTION_INFO
+from hcs_gym.recording.loader import INTENDED_ACTION_INFO, load
+from hcs_gym.recording.manifest import DatasetError
 from hcs_gym.recording.perturbation import Perturbation, PerturbationStream
 from hcs_gym.recording.schema import EpisodeMetadata, to_jsonable
 from hcs_gym.recording.storage import DatasetWriter, EpisodeArrays, WriteMode
@@ -312,3 +313,19 @@ def record(
     finally:
         env.close()
     return Path(out)
+
+
+def record_unless_complete(
+    policy: Policy, driver: DriverInfo, out: str | os.PathLike[str], *, n_episodes: int, **options: Any
+) -> Path:
+    """``out`` as it is when it already holds ``n_episodes`` readable episodes; else :func:`record`
+    (with ``options``) into it afresh - an interrupted, damaged or foreign dataset is recorded again."""
+    out = Path(out)
+    if out.exists():
+        try:
+            if len(load(out)) == n_episodes:
+                return out
+        except DatasetError:
+            pass  # recorded again below
+    mode: WriteMode = "overwrite" if out.exists() else "create"
+    return record(policy, driver, out, n_episodes=n_episodes, mode=mode, **options)
