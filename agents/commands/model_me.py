@@ -91,9 +91,10 @@ def check_arguments(args: argparse.Namespace) -> Path:
     """The dataset path, after checking every argument and output before any work; ValueError naming
     the bad one."""
     from agents.compare.recipes import check_preset
-    from agents.model_me.recording import check_display, dataset_path
+    from agents.model_me.recording import dataset_path
     from agents.model_me.split import MIN_RUN_M
     from hcs_gym.checks import check_non_negative_int
+    from hcs_gym.recording.session import require_display
     from hcs_gym.road import RandomRoadConfig
 
     check_driver_name(args.name, "--name")
@@ -117,7 +118,8 @@ def check_arguments(args: argparse.Namespace) -> Path:
     path = dataset_path(args.out, args.name)
     if args.runs:
         check_dataset_dir(path, "--out", "append" if is_dataset(path) else "create")
-        check_display(args.headless)
+        if not args.headless:
+            require_display("model-me")
     elif not is_dataset(path):
         raise ValueError(f"--runs 0: no runs recorded yet in {path}; drive some with --runs N")
     return path

@@ -85,14 +85,13 @@ def run(args: argparse.Namespace) -> int:
     from agents.teaching.report import teaching_report
     from agents.teaching.teachers import load_teachers
     from agents.teaching.tone import AdviceTone
-    from hcs_gym.recording.session import display_problem, drive_session
+    from hcs_gym.recording.session import drive_session, require_display
 
     check_driver_name(args.driver, "--driver")
     check_episode_arguments(args)
     check_drive_window_arguments(args)
-    problem = None if args.headless else display_problem()
-    if problem is not None:
-        raise ValueError(f"teach needs a real display: {problem} (--headless draws off screen, for tests)")
+    if not args.headless:
+        require_display("teach")
     if args.reference is not None and not args.reference.is_file():
         raise ValueError(f"--reference {args.reference}: no such file")
     out = check_dataset_dir(output_path(args, f"{args.driver}-teach"), "--out", write_mode(args))

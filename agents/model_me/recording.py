@@ -8,9 +8,9 @@ dataset. Run ``k`` of the dataset drives the random road of seed :data:`PERSON_R
 (:data:`hcs_gym.recording.perturbation.DEMONSTRATION_PERTURBATION`) injected into the applied command,
 the person's own command stored as the intended one.
 
-Without a display the drive window cannot open: :func:`check_display` refuses (the drive window's own
-rule, :func:`hcs_gym.recording.session.display_problem`) unless ``headless`` (the window then draws off
-screen without pacing, for posted key events - tests and scripts).
+Without a display the drive window cannot open: ``hcs-gym model-me`` refuses
+(:func:`hcs_gym.recording.session.require_display`, the drive window's own rule) unless ``headless``
+(the window then draws off screen without pacing, for posted key events - tests and scripts).
 """
 
 from __future__ import annotations
@@ -33,18 +33,6 @@ def dataset_path(out: str | os.PathLike[str], name: str) -> Path:
 def perturbed_run(index: int) -> bool:
     """Whether run ``index`` of a person's dataset is perturbed: every other one, from the second."""
     return index % 2 == 1
-
-
-def check_display(headless: bool) -> None:
-    """ValueError unless a person can see the drive window or ``headless`` asks for none."""
-    from hcs_gym.recording.session import display_problem
-
-    problem = None if headless else display_problem()
-    if problem is not None:
-        raise ValueError(
-            f"no display to drive in ({problem}): run it where a window can open, or pass --headless "
-            "(off screen, for scripted key events)"
-        )
 
 
 def recorded_runs(path: Path) -> int:

@@ -139,6 +139,16 @@ def display_problem(environ: Mapping[str, str] | None = None, platform: str = sy
     return None
 
 
+def require_display(command: str) -> None:
+    """ValueError naming ``command`` when a window would reach nobody (:func:`display_problem`)."""
+    problem = display_problem()
+    if problem is not None:
+        raise ValueError(
+            f"{command} needs a real display: {problem} (a run nobody sees is no person's drive; "
+            "--headless draws off screen, for tests)"
+        )
+
+
 def _joystick(input_mode: InputMode) -> Any | None:
     if input_mode not in ("auto", "keyboard", "gamepad"):
         raise ValueError(f"input must be 'auto', 'keyboard' or 'gamepad', got {input_mode!r}")
@@ -419,12 +429,8 @@ def drive_session(
         raise ValueError(f"render_mode must be 'human' or 'rgb_array', got {render_mode!r}")
     if env_kwargs is not None and "speed_mps" in env_kwargs:
         raise ValueError("give the start speed as speed_mps, not in env_kwargs")
-    problem = display_problem() if render_mode == "human" else None
-    if problem is not None:
-        raise ValueError(
-            f"drive needs a real display: {problem} (a run nobody sees is no person's drive; "
-            "--headless draws off screen, for tests)"
-        )
+    if render_mode == "human":
+        require_display("drive")
     env = gym.make(hcs_gym.ENV_ID, **{**dict(env_kwargs or {}), "speed_mps": speed_mps})
     try:
         pygame.display.init()  # the event queue, in either render mode
