@@ -19,8 +19,11 @@ before), from 20 m/s, each at most road length / 12.5 m/s long (a car that crawl
 time_limit). p of eq. (39) over windows of 50 symbols, each episode's mean; the teacher's own p on
 the same road (the teacher driving it alone) makes it relative: "learned" = p >= 0.8 x the teacher's
 own p. After every advice-off episode the apprentice's prediction alone (theta frozen, no advice)
-drives ``--eval-roads`` unseen roads of the same length (from seed 5000): its completion and skill
-criteria.
+drives ``--eval-roads`` (10) unseen roads of the same length (from ``--eval-road-seed`` 5000): its
+completion (the share of those roads it drives to the end) and skill criteria. The apprentice's
+settings were chosen with ``--teachers stan --episodes 12 --eval-road-seed 1100 --eval-roads 30``
+(roads of the training stream that no schedule of fewer than 100 episodes drives), never on the
+unseen roads (docs/teaching.md).
 
 Reported per pair: episodes until "learned" (first advice-on episode at >= 0.8 x the teacher's p),
 until it completes a road with the advice off, until >= 90 % completion alone on the unseen roads;
@@ -32,7 +35,7 @@ the bad. Figures to reach: with a good teacher the learner reaches "learned" and
 p when the advice is off, the follower loses > 30 %; the good teacher brings the learner to >= 90 %
 completion in fewer episodes than no teacher.
 
-    .venv/bin/python experiments/teachers.py [--episodes 8] [--on 3] [--eval-roads 4] [--jobs 2]
+    .venv/bin/python experiments/teachers.py [--episodes 16] [--on 3] [--eval-roads 10] [--jobs 2]
 """
 
 from __future__ import annotations
@@ -159,10 +162,15 @@ def evaluate_kwargs(road_length_m: float) -> dict[str, Any]:
     return {"speed_mps": kwargs.pop("speed_mps"), "env_kwargs": kwargs}
 
 
-def alone(apprentice: Apprentice, eval_roads: list[Any], road_length_m: float) -> dict[str, float]:
-    """Completion and mean skill criteria of the apprentice's prediction alone on the unseen roads."""
+def unseen_roads(first_seed: int, n_roads: int, road_length_m: float) -> list[Any]:
+    """The road specs of the ``n_roads`` roads "alone" is measured on, from ``first_seed``."""
+    return [random_road_options(first_seed + i, road_length_m)["road"] for i in range(n_roads)]
+
+
+def alone(policy: Any, roads: list[Any], road_length_m: float) -> dict[str, float]:
+    """Completion (share of ``roads``) and mean skill criteria of ``policy`` driving each road alone."""
     kwargs = evaluate_kwargs(road_length_m)
-    table = evaluate(apprentice.frozen(), eval_roads, seeds=(0,), n_jobs=1, progress=False, **kwargs)
+    table = evaluate(policy, roads, seeds=(0,), n_jobs=1, progress=False, **kwargs)
     result = {"completion": float(table.completion_rate)}
     for name in CRITERIA:
         values = np.asarray(table[name], dtype=float)
@@ -172,7 +180,8 @@ def alone(apprentice: Apprentice, eval_roads: list[Any], road_length_m: float) -
 
 def run_pair(job: tuple[str, str | None, dict[str, Path], dict[str, Any]]) -> dict[str, Any]:
     """Teach one apprentice with one teacher (None: no teacher); everything the tables need.
-    ``settings``: episodes, on, eval (roads), length (m) and teacher_p (teacher -> road seed -> p)."""
+    ``settings``: episodes, on, eval (roads), eval_seed (the first), length (m) and teacher_p (teacher ->
+    road seed -> p)."""
     apprentice_name, teacher_name, files, settings = job
     length = settings["length"]
     start = time.perf_counter()
@@ -184,9 +193,7 @@ def run_pair(job: tuple[str, str | None, dict[str, Path], dict[str, Any]]) -> di
     apprentice = Apprentice(coach, learn=learn, params=params, seed=7)
     seeds, scheduled = schedule(settings["episodes"], settings["on"], ROAD_SEED)
     flags = scheduled if teacher_name is not None else [False] * len(scheduled)
-    eval_roads = [
-        random_road_options(EVAL_ROAD_SEED + i, ROAD_LENGTH_M)["road"] for i in range(settings["eval"])
-    ]
+    eval_roads = unseen_roads(settings["eval_seed"], settings["eval"], length)
     outcomes: list[EpisodeOutcome] = []
     checkpoints: list[tuple[int, dict[str, float]]] = []
     for episode, (seed, on) in enumerate(zip(seeds, flags, strict=True)):
@@ -195,7 +202,7 @@ def run_pair(job: tuple[str, str | None, dict[str, Path], dict[str, Any]]) -> di
             if teacher_name is None and checkpoints:  # no advice: theta stays 0, the same law every time
                 checkpoints.append((episode + 1, checkpoints[-1][1]))
             else:
-                checkpoints.append((episode + 1, alone(apprentice, eval_roads, length)))
+                checkpoints.append((episode + 1, alone(apprentice.frozen(), eval_roads, length)))
     teacher_p = settings["teacher_p"][measured_by]
     return {
         "apprentice": apprentice_name,
@@ -218,17 +225,9 @@ def run_pair(job: tuple[str, str | None, dict[str, Path], dict[str, Any]]) -> di
     }
 
 
-def teacher_criteria(path: Path, n_roads: int, road_length_m: float) -> dict[str, float]:
+def teacher_criteria(path: Path, roads: list[Any], road_length_m: float) -> dict[str, float]:
     """The teacher's own completion and skill criteria on the unseen roads."""
-    teacher = load_teacher(path)
-    roads = [random_road_options(EVAL_ROAD_SEED + i, road_length_m)["road"] for i in range(n_roads)]
-    kwargs = evaluate_kwargs(road_length_m)
-    table = evaluate(teacher.policy, roads, seeds=(0,), n_jobs=1, progress=False, **kwargs)
-    result = {"completion": float(table.completion_rate)}
-    for criterion in CRITERIA:
-        values = np.asarray(table[criterion], dtype=float)
-        result[criterion] = float(np.nanmean(values)) if np.isfinite(values).any() else math.nan
-    return result
+    return alone(load_teacher(path).policy, roads, road_length_m)
 
 
 def first(values: list[bool]) -> int | None:
@@ -327,9 +326,15 @@ def _cell(value: Any, digits: int = 2) -> str:
 def main() -> int:
     parser = script_parser(__doc__)
     parser.add_argument("--teachers", nargs="+", default=["stan", "tom", "short"])
-    parser.add_argument("--episodes", type=int, default=8)
+    parser.add_argument("--episodes", type=int, default=16)
     parser.add_argument("--on", type=int, default=3, help="advice-on episodes before each off one")
-    parser.add_argument("--eval-roads", type=int, default=4)
+    parser.add_argument("--eval-roads", type=int, default=10, help="unseen roads of 'alone'")
+    parser.add_argument(
+        "--eval-road-seed",
+        type=int,
+        default=EVAL_ROAD_SEED,
+        help="the first of them (the apprentice's settings were chosen with 1100: docs/teaching.md)",
+    )
     parser.add_argument("--road-length", type=float, default=ROAD_LENGTH_M, help="m, every road")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--plots", type=Path, default=Path("docs/teaching"), help="where the PNGs go")
@@ -354,6 +359,7 @@ def main() -> int:
             "episodes": args.episodes,
             "on": args.on,
             "eval": args.eval_roads,
+            "eval_seed": args.eval_road_seed,
             "length": args.road_length,
             "teacher_p": teacher_p,
         }
@@ -374,13 +380,14 @@ def main() -> int:
                 flush=True,
             )
         results = [done[k] for k in range(len(jobs))]
+        roads = unseen_roads(args.eval_road_seed, args.eval_roads, args.road_length)
         own = dict(
             zip(
                 args.teachers,
                 pool.map(
                     teacher_criteria,
                     [files[n] for n in args.teachers],
-                    [args.eval_roads] * len(args.teachers),
+                    [roads] * len(args.teachers),
                     [args.road_length] * len(args.teachers),
                 ),
                 strict=True,

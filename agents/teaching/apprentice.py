@@ -7,9 +7,14 @@ Specified so that the teaching figures are measured, not built in:
   more motor noise); alone it leaves many roads;
 * **what it learns** - a linear correction of its own law, ``u_pred = u_own + S theta^T phi``, on
   its own input features ``phi``: the eq. (11) vector of :data:`APPRENTICE_REPRESENTATION`
-  (:class:`~hcs_gym.representation.InputRepresentation`), each divided by a fixed physical scale,
-  its own law's command ``u_own / S`` (so the correction can replace the law, not only add to it)
-  and a constant 1; ``S`` = (0.1 rad, 4000 N) scales the command. theta starts at 0 (the apprentice
+  (:class:`~hcs_gym.representation.InputRepresentation`: states and road points, no command history),
+  each divided by a fixed physical scale, its own law's command ``u_own / S`` (so the correction can
+  replace the law, not only add to it) and a constant 1; ``S`` = (0.1 rad, 4000 N) scales the
+  command. The command held in an observation is the one the apprentice applied, which carries the
+  advice of the step before while the advice is shown; fitted on it, RLS learns "repeat the last
+  command" (the advice's smoothness) instead of the teacher's law, and alone the prediction
+  becomes an integrator of its own last command (a full brake held at standstill after a sharp
+  bend). So ``phi`` reads no command the apprentice applied. theta starts at 0 (the apprentice
   starts as its own law) and is fitted to the advice by **recursive least squares with forgetting
   factor** ``lambda`` (:data:`FORGETTING`, memory 1 / (1 - lambda) = 1000 steps, 20 s): with
   ``e = (advice - u_own) / S - theta^T phi``, ``g = P phi / (lambda + phi^T P phi)``,
@@ -17,7 +22,7 @@ Specified so that the teaching figures are measured, not built in:
   division by lambda is skipped while trace(P) exceeds its start, against wind-up). It learns only
   from advice it is shown;
 * **how it acts** - while the advice is shown, on the blend ``(1 - beta) u_pred + beta advice``
-  (:data:`FOLLOW_WEIGHT` beta = 0.5); while it is off, on ``u_pred`` alone;
+  (:data:`FOLLOW_WEIGHT` beta = 0.7); while it is off, on ``u_pred`` alone;
 * a **follow-only** apprentice (``learn=False``) blends the same way but never updates theta: it only
   follows the advice, and without it drives its own law.
 
@@ -50,10 +55,12 @@ APPRENTICE_PARAMS = DriverParams(
     force_noise_n=300.0,
 )
 """The apprentice's own law: worse than every preset (module docstring)."""
-APPRENTICE_REPRESENTATION = InputRepresentation(n_s=2, n_c=2, n_r=15)
+APPRENTICE_REPRESENTATION = InputRepresentation(n_s=2, n_c=0, n_r=15)
+"""Two samples of the states, the 15 road points, no command history (module docstring): 36 inputs."""
 FORGETTING = 0.999
 RLS_DELTA = 0.01
-FOLLOW_WEIGHT = 0.5
+FOLLOW_WEIGHT = 0.7
+"""beta: the advice's share of the command while it is shown (docs/teaching.md: how it was chosen)."""
 COMMAND_SCALE = np.array([0.1, 4000.0])
 """S: (delta_rad, P_f_N) of one unit of the learned correction."""
 _FEATURE_SCALES = {"v_xi": 10.0, "v_eta": 10.0, "theta_dot": 0.5, "delta": 0.1, "P_f": 4000.0}
