@@ -114,8 +114,8 @@ def train_rl(
     (1 is fastest for these small networks on a 2-core machine: the simulation and SB3's Python loop
     keep the other core busy). ``max_train_wall_s`` stops training early after that much training wall
     time (a safety net for benchmarks). ``overwrite`` allows replacing a policy already in ``out_dir``.
-``save_sb3_zip`` also writes SB3's zip (``sb3_model.zip``: pickle, load only your own) beside the final
-policy and each checkpoint, to continue training with SB3; off by default.
+    ``save_sb3_zip`` also writes SB3's zip (``sb3_model.zip``: pickle, load only your own) beside the
+    final policy and each checkpoint, to continue training with SB3; off by default.
 
     Every argument is checked before anything is trained or written: an unknown algorithm, a budget
     <= 0, a bad count, normalisation, override or env option raise ValueError.
