@@ -16,6 +16,11 @@ the representation's delay is ``delay_steps``), motor noise and parameters, and 
   the curvature feed-forward) - differs from the wheel by more than a threshold, or after a longest
   wait, it moves the wheel there in a ballistic ramp, then waits a refractory time before it looks
   again; its pedal is a PI speed loop whose setting is renewed at each look.
+* :class:`BandedDriver` - quantised steering and banded pedals: it aims at the mean visual angle of
+  the median over a span of the road ahead (a far "tangent region" rather than one point), sets the
+  wheel only in whole notches of ``notch_rad`` (a notch is taken once the wanted angle is more than
+  ``switch_notches`` notches away: hysteresis), and its pedal takes one of five fixed levels, moved
+  one level at a time when the speed error leaves a band.
 
 Noise is a pure function of ``seed``, the episode's first observation and the step (the presets'
 hashed normals), so a driver reproduces an episode exactly.
@@ -281,11 +286,81 @@ class IntermittentDriver(DelayedDriver):
         return command, memory
 
 
+class BandedDriver(DelayedDriver):
+    """Quantised steering and banded pedals (module docstring) on the perceived o_{k - delay}.
+
+    Wanted steering: ``gain`` times the mean visual angle of the median points from ``span_s[0] v``
+    to ``span_s[1] v`` ahead (at least 10 m; five points), plus motor noise ``steer_noise_rad``;
+    the wheel moves to the nearest notch of ``notch_rad`` when the wanted angle is more than
+    ``switch_notches`` notches from it. Pedal: the level index (memory[:, 0]) into
+    :data:`PEDAL_LEVELS_N` goes up one when the speed is more than ``band_mps`` below the
+    :class:`SpeedLoop` target, down one when more than ``band_mps`` above it, at most once every
+    ``pedal_dwell_s`` (it starts coasting); ``force_noise_n`` is added to the level. memory[:, 0] the
+    level index, [:, 1] steps since the last change, [:, 2] 1 once it has decided.
+    """
+
+    PEDAL_LEVELS_N = (-1800.0, -700.0, 0.0, 600.0, 1200.0)
+    """The five pedal levels, N (hard brake, brake, coast, cruise, gas)."""
+
+    def __init__(
+        self,
+        delay_steps: int = 8,
+        gain: float = 0.3,
+        span_s: tuple[float, float] = (0.8, 1.6),
+        notch_rad: float = 0.005,
+        switch_notches: float = 0.8,
+        speed: SpeedLoop = SpeedLoop(preferred_speed_mps=23.0, lat_accel_mps2=3.2),
+        band_mps: float = 0.8,
+        pedal_dwell_s: float = 0.4,
+        steer_noise_rad: float = 0.001,
+        force_noise_n: float = 40.0,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(delay_steps, steer_noise_rad, force_noise_n, seed)
+        if not (np.isfinite(notch_rad) and notch_rad > 0.0):
+            raise ValueError(f"notch_rad must be finite and > 0, got {notch_rad!r}")
+        self.gain, self.span_s = float(gain), (float(span_s[0]), float(span_s[1]))
+        self.notch_rad, self.switch_notches = float(notch_rad), float(switch_notches)
+        self.speed, self.band_mps = speed, float(band_mps)
+        self.dwell_steps = round(pedal_dwell_s / DT_S)
+        self.params.update(gain=gain, span_s=list(self.span_s), notch_rad=notch_rad)
+        self.params.update(switch_notches=switch_notches, band_mps=band_mps, pedal_dwell_s=pedal_dwell_s)
+        self.params.update(speed=vars(speed), pedal_levels_n=list(self.PEDAL_LEVELS_N))
+
+    def wanted_steering(self, observations: np.ndarray) -> np.ndarray:
+        """(n,) rad: ``gain`` times the mean visual angle over the span ahead."""
+        speed = np.maximum(observations[:, OBS_V_ETA], 0.0)
+        shares = np.linspace(self.span_s[0], self.span_s[1], 5)
+        angles = [_visual_angle(observations, np.clip(share * speed, 10.0, 100.0)) for share in shares]
+        return self.gain * np.mean(angles, axis=0)
+
+    def _decide(
+        self, seen: np.ndarray, before: np.ndarray, command: np.ndarray, memory: np.ndarray, noise: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        wanted = self.wanted_steering(seen) + self.steer_noise_rad * noise[:, 0]
+        move = np.abs(wanted - command[:, 0]) > self.switch_notches * self.notch_rad
+        command[move, 0] = np.round(wanted[move] / self.notch_rad) * self.notch_rad
+        error = self.speed.target(seen) - seen[:, OBS_V_ETA]
+        memory[:, 1] += 1.0
+        ready = memory[:, 1] >= self.dwell_steps
+        step = np.where(error > self.band_mps, 1.0, np.where(error < -self.band_mps, -1.0, 0.0))
+        changed = ready & (step != 0.0)
+        top = len(self.PEDAL_LEVELS_N) - 1
+        level = np.where(memory[:, 2] > 0.0, memory[:, 0], 2.0)  # start coasting
+        level = np.where(changed, np.clip(level + step, 0.0, top), level)
+        memory[:, 0], memory[:, 2] = level, 1.0
+        memory[changed, 1] = 0.0
+        levels = np.asarray(self.PEDAL_LEVELS_N)[level.astype(np.int64)]
+        command[:, 1] = levels + self.force_noise_n * noise[:, 1]
+        return command, memory
+
+
 TEST_DRIVERS: dict[str, type[DelayedDriver]] = {
     "two_point": TwoPointDriver,
     "intermittent": IntermittentDriver,
+    "banded": BandedDriver,
 }
-"""The test drivers by name (default parameters: delays 10 and 7 steps)."""
+"""The test drivers by name (default parameters: delays 10, 7 and 8 steps)."""
 
 
 def make_test_driver(name: str, seed: int = 0, **params: Any) -> DelayedDriver:

@@ -3,14 +3,17 @@
 For each driver of ``--drivers`` (the scripted presets by default; test drivers by name, through
 :func:`agents.test_drivers.make_test_driver`), an HCS model is made by the recipe a person gets from
 ``hcs-gym model-me``: the control delay and steering deadband read off the driver's demonstrations
-(:func:`agents.model_me.training.estimated_settings`, with the state history that covers an
-uncertain delay), then :func:`agents.model_me.training.personal_agent` (n_c = 2, n_r = 15, tau = 1,
-at most 10 hidden units) - no setting chosen per driver. The demonstrations are recorded as the
-presets' shipped ones are (``recordings/make_recordings.py``: ``train`` 3 clean 2 km runs on roads
-100-102, motor-noise seed 1; ``perturbed`` 1 run from rest on road 103 with the recipe's pulses;
-``test`` 3 clean runs on roads 200-202, motor-noise seed 2) - the presets' shipped datasets
-themselves, other drivers' recorded under ``--out``. The model trains on ``train`` + ``perturbed``,
-for each ``--train-seeds``.
+(:func:`agents.model_me.training.estimated_settings`, with the state history that covers an uncertain
+delay), checked in closed loop against delay windows on the roads of the driver's clean ``train`` runs
+unless read to the step, with ``--check-delay`` (model-me's option;
+:func:`agents.model_me.training.choose_settings`, as Ray tasks), then
+:func:`agents.model_me.training.personal_agent` (n_c = 2, n_r = 15, tau = 1, at most 10 hidden units) -
+no setting chosen per driver. Tuning drivers (:mod:`agents.tuning_drivers`) are accepted by name too,
+for developing the recipe. The demonstrations are recorded as the presets' shipped ones are
+(``recordings/make_recordings.py``: ``train`` 3 clean 2 km runs on roads 100-102, motor-noise seed 1;
+``perturbed`` 1 run from rest on road 103 with the recipe's pulses; ``test`` 3 clean runs on roads
+200-202, motor-noise seed 2) - the presets' shipped datasets themselves, other drivers' recorded under
+``--out``. The model trains on ``train`` + ``perturbed``, for each ``--train-seeds``.
 
 Figures per driver (means over the training seeds):
 
@@ -29,6 +32,7 @@ Figures per driver (means over the training seeds):
 from __future__ import annotations
 
 import time
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
@@ -38,9 +42,11 @@ from agents.compare.recipes import preset_agent, shipped_demonstrations
 from agents.compare.scoring import comparison_roads
 from agents.imitation.demonstrations import steer_deadband
 from agents.imitation.hcs import HCSAgent
-from agents.model_me.training import HISTORY, estimated_settings, personal_agent
+from agents.model_me.training import HISTORY, choose_settings, estimated_settings, personal_agent
 from agents.scripted import PRESETS, preset
 from agents.test_drivers import make_test_driver
+from agents.tuning_drivers import TUNING_DRIVERS, make_tuning_driver
+from hcs_gym.distributed import map_tasks, ray_session
 from hcs_gym.recording import DriverInfo, load, record_unless_complete
 from hcs_gym.recording.shipped import SHIPPED_ROAD_LENGTH_M, SPLIT_RECIPES, shipped_dataset
 from hcs_gym.reporting import (
@@ -59,10 +65,14 @@ SPEED_TOLERANCE = 0.1
 SIGMA_MARGIN = 0.05
 DRIVER_NOISE_SEED = 3
 """Motor-noise seed of the driver on the unseen roads (as ``experiments/hcs_fidelity.py``)."""
+
+
 def driver_policy(name: str, seed: int) -> Any:
     """The scripted driver ``name`` with motor-noise seed ``seed``: a preset, or a test driver."""
     if name in PRESETS:
         return preset(name, seed=seed)
+    if name in TUNING_DRIVERS:
+        return make_tuning_driver(name, seed)
     return make_test_driver(name, seed)
 
 
@@ -92,6 +102,11 @@ def main() -> int:
     parser.add_argument("--drivers", nargs="+", default=list(PRESETS), metavar="NAME")
     parser.add_argument("--train-seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--hidden", type=int, default=None, help="experiment: hidden units at most")
+    parser.add_argument(
+        "--check-delay",
+        action="store_true",
+        help="check an uncertain delay reading in closed loop against the windows (model-me's option)",
+    )
     add_roads_arguments(parser)
     add_out_argument(parser, "runs/model_yourself", "where other drivers' demonstrations are recorded")
     args = parser.parse_args()
@@ -103,11 +118,20 @@ def main() -> int:
     held_out = load_driver_runs([p["test"] for p in paths.values()])
     models: dict[str, list[Any]] = {}
     closed: dict[tuple[str, str], list[tuple[float, float]]] = {}
-    notes, driver_speed = [], {}
+    notes, driver_speed, chosen = [], {}, {}
+    session = ExitStack()
+    if args.check_delay:
+        session.enter_context(ray_session())
     for name in args.drivers:
         demonstrations = load(paths[name]["train"]) + load(paths[name]["perturbed"])
         settings = estimated_settings(demonstrations)
+        if args.check_delay:
+            settings, _ = choose_settings(
+                demonstrations, load(paths[name]["train"]), settings, args.hidden, map_tasks
+            )
+            print(f"{name}: {'; '.join(settings.notes[-2:])}", flush=True)
         delay, deadband = settings.delay_steps, settings.deadband_rad
+        chosen[name] = f"{delay}, {settings.state_history}"
         _, driver_speed[name], _ = closed_loop(driver_policy(name, DRIVER_NOISE_SEED), roads)
         recipes = ["estimated"] + (["known"] if name in PRESETS else [])
         same = name in PRESETS and (delay, settings.state_history, deadband) == (
@@ -120,6 +144,7 @@ def main() -> int:
             f"{name}: {settings.notes[0]}{known}; model delay {delay}, n_s {settings.state_history}, "
             f"deadband {deadband:.4f} rad"
             + (" (the known settings: one fit serves both recipes)" if same else "")
+            + (f"; {settings.notes[-1]}" if args.check_delay else "")
         )
         for seed in args.train_seeds:
             fitted: dict[str, HCSAgent] = {}
@@ -142,6 +167,7 @@ def main() -> int:
                 models[label], (completion, speed) = scored[id(agent)]
                 closed.setdefault((name, recipe), []).append((completion, speed))
                 print(f"{label}: completion {completion:.0%}, speed {speed:.2f} m/s", flush=True)
+    session.close()
     groups, recorded = study_groups(references, held_out)
     matrix = similarity_table({**groups, **models}, recorded)
     labels = list(matrix.labels)
@@ -160,7 +186,8 @@ def main() -> int:
         speed_ratio = float(np.nanmean([s for _, s in figures])) / driver_speed[name]
         per_seed = ", ".join(f"{r:.2f}" for r in ratios)
         ratio = f"{np.mean(ratios):.2f} ({per_seed})"
-        rows.append([name, recipe, f"{completion:.0%}", f"{speed_ratio:.3f}", ratio, f"{ceiling:.3f}"])
+        used = chosen[name] if recipe == "estimated" else f"{PRESETS[name].delay_steps}, {HISTORY}"
+        rows.append([name, recipe, used, f"{completion:.0%}", f"{speed_ratio:.3f}", ratio, f"{ceiling:.3f}"])
         if recipe == "known":
             estimated = float(
                 np.mean(
@@ -187,7 +214,15 @@ def main() -> int:
     )
     print(f"at the end: {machine_line()}")
     print("\n".join(notes))
-    columns = ["driver", "recipe", "completion", "speed / driver's", "sigma / ceiling (per seed)", "ceiling"]
+    columns = [
+        "driver",
+        "recipe",
+        "delay, n_s",
+        "completion",
+        "speed / driver's",
+        "sigma / ceiling (per seed)",
+        "ceiling",
+    ]
     print(markdown_table(rows, columns))
     print("\n".join(verdicts))
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -185,3 +186,21 @@ def test_the_deadband_of_oliver_and_stan_and_not_of_a_keyboard_ramp() -> None:
     ramp = arrays(steer, force=pedal)
     assert np.mean(np.diff(steer) == 0.0) > 0.1  # the old rule's held share is met
     assert steer_deadband([ramp]) == 0.0
+
+
+def test_the_banded_driver_steers_in_notches_and_pedals_in_levels() -> None:
+    driver = make_test_driver("banded", seed=2, force_noise_n=0.0)
+    env = gym.make("HCSDriving-v0")
+    obs, _ = env.reset(seed=0)
+    state, commands = None, []
+    for _ in range(400):
+        action, state = driver.predict(obs, state)
+        commands.append(action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    steer, force = np.asarray(commands, dtype=np.float64)[driver.delay_steps :].T
+    notches = steer / driver.notch_rad
+    np.testing.assert_allclose(notches, np.round(notches), atol=1e-4)  # float32 actions
+    assert set(np.round(force, 1)) <= set(driver.PEDAL_LEVELS_N)
+    assert len(set(np.round(notches))) > 2 and len(set(np.round(force, 1))) > 1  # it does steer and pedal

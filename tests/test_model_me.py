@@ -19,7 +19,18 @@ from agents.model_me.split import (
     runs_missing,
     split_runs,
 )
-from agents.model_me.training import FALLBACK_SPAN_STEPS, HISTORY, covering_history, personal_agent
+from agents.model_me.training import (
+    CANDIDATE_DELAYS_STEPS,
+    CANDIDATE_HISTORY,
+    CHOICE_MARGIN,
+    FALLBACK_SPAN_STEPS,
+    HISTORY,
+    Candidate,
+    candidate_windows,
+    covering_history,
+    personal_agent,
+    pick_candidate,
+)
 from agents.scripted import LaneKeepingDriver
 from hcs_gym.layout import DT_S, OBS_STEER, OBS_V_ETA
 from hcs_gym.recording import load, session
@@ -76,7 +87,6 @@ class SyntheticPerson:
             self._hold(keys)
             self.lag = self._lag()
 
-
     def at_the_window(self, frame: SessionFrame) -> None:
         """The drive window's ``on_frame``: Enter at every prompt, the arrow keys while driving."""
         if frame.phase in (Phase.WAITING, Phase.ENDED, Phase.SUMMARY):
@@ -112,7 +122,7 @@ def test_a_synthetic_person_gets_a_model_of_their_driving(
 ) -> None:
     out = tmp_path / "me"
     argv = ["model-me", "--name", "sam", "--out", str(out), "--headless", *TINY, "--presets", "stan"]
-    assert main([*argv, "--runs", "4"]) == 0  # two clean runs (0, 2) and two perturbed (1, 3)
+    assert main([*argv, "--runs", "4", "--check-delay"]) == 0  # clean runs 0, 2; perturbed 1, 3
     printed = capsys.readouterr().out
     episodes = load(out / "sam-v0")
     assert len(episodes) == 4 and all(e.metadata.driver_kind == "human" for e in episodes)
@@ -124,7 +134,7 @@ def test_a_synthetic_person_gets_a_model_of_their_driving(
     assert (out / "sam.npz").is_file()
     text = (report / "report.md").read_text()
     assert "your held-out runs (ceiling)" in text and "sam's HCS model" in text and "stan" in text
-    assert "control delay" in text
+    assert "control delay" in text and "checked in closed loop" in text
 
 
 def _episode(index: int, seconds: float, metres: float, end: str = "road_end", perturbed: bool = False):
@@ -223,3 +233,21 @@ def test_an_uncertain_delay_is_covered_by_the_state_history() -> None:
     assert covering_history(fallback) == (0, HISTORY + FALLBACK_SPAN_STEPS)
     agent = personal_agent(6, 0.0, hidden=2, state_history=8)
     assert (agent.representation.delay, agent.representation.n_s, agent.representation.n_c) == (6, 8, 2)
+
+
+def test_the_closed_loop_check_replaces_a_reading_only_by_a_clear_margin() -> None:
+    windows = candidate_windows((8, HISTORY))
+    assert windows[0] == (8, HISTORY) and len(windows) == 1 + len(CANDIDATE_DELAYS_STEPS)
+    assert all(w == (d, CANDIDATE_HISTORY) for w, d in zip(windows[1:], CANDIDATE_DELAYS_STEPS, strict=True))
+    assert len(candidate_windows((10, CANDIDATE_HISTORY))) == len(CANDIDATE_DELAYS_STEPS)  # no twin
+
+    def candidates(*values: float) -> list[Candidate]:
+        return [Candidate(d, HISTORY, v, v, 1.0) for d, v in zip(range(len(values)), values, strict=True)]
+
+    near = candidates(0.50, 0.50 + CHOICE_MARGIN / 2, 0.2)
+    assert pick_candidate(near, delay_read=True) is near[0]  # within the margin: the reading stands
+    assert pick_candidate(near, delay_read=False) is near[1]  # the fallback is only a guess
+    clear = candidates(0.50, 0.1, 0.50 + 2 * CHOICE_MARGIN)
+    assert pick_candidate(clear, delay_read=True) is clear[2]
+    tied = candidates(0.3, 0.3, 0.3)
+    assert pick_candidate(tied, delay_read=False) is tied[0]

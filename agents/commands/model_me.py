@@ -6,7 +6,8 @@
 2. **split** - training, validation and ceiling runs (:mod:`agents.model_me.split`); too few runs:
    one line saying how many more to drive;
 3. **train** - the HCS recipe with your control delay and steering deadband read off your runs
-   (:mod:`agents.model_me.training`), saved as ``OUT/NAME.npz`` (``hcs-gym rollout`` drives it);
+   (:mod:`agents.model_me.training`; ``--check-delay`` checks an uncertain reading in closed loop),
+   saved as ``OUT/NAME.npz`` (``hcs-gym rollout`` drives it);
 4. **roll out** - the model on your roads and on ``--unseen`` random roads
    (:mod:`agents.model_me.scoring`);
 5. **report** - sigma(you, your model) beside the ceiling sigma(your runs, your other runs) and
@@ -77,6 +78,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"shipped presets to compare with, of: {listing(PRESET_NAMES)}",
     )
     add_recipe_training_arguments(parser)
+    parser.add_argument(
+        "--check-delay",
+        action="store_true",
+        help="check an uncertain delay reading in closed loop against delay windows before training "
+        "(six small fits on your roads; docs: Model yourself)",
+    )
     parser.add_argument(
         "--codebook-size",
         type=CODEWORDS,
@@ -161,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"note: {note}")
     print("\n== 3. training your HCS model")
     model, training_notes = train_personal_model(
-        split.training, split.validation, args.train_seed, args.hidden, progress
+        split.training, split.validation, args.train_seed, args.hidden, progress, args.check_delay
     )
     notes += training_notes
     print("\n".join(training_notes))

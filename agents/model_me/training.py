@@ -15,16 +15,29 @@ reading (the estimator's fallback) the delay is 0 and the history reaches :data:
 further back. On the tuning drivers (:mod:`agents.tuning_drivers`) a model given delay 0 and n_s = 2
 for a driver of delay 9 who decides every 4 steps braked to a standstill on 2 of 5 unseen roads; with
 n_s = 12 it completed all 5 (docs, "Model yourself").
+
+An uncertain reading can also be wrong, and the fallback is only a guess, so those settings are
+checked in closed loop (:func:`choose_settings`; a delay read to the step is kept unchecked): the
+estimate's (delay, n_s) and the windows of
+:data:`CANDIDATE_DELAYS_STEPS` (each delay d with n_s = :data:`CANDIDATE_HISTORY`, together covering
+0 .. 25 steps back, 0.5 s) are each trained with the input selection's search settings (at most 5
+hidden units) and driven on the roads of the driver's clean runs; the value is the selection's
+penalised objective (sigma against those runs minus the share of roads not completed,
+:func:`agents.selection.evaluation.penalised`). The estimate stands unless a window beats it by more
+than :data:`CHOICE_MARGIN` - a margin only for a real reading; the fallback has none. Chosen on the
+presets and the tuning drivers (docs, "Model yourself").
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from functools import partial
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from agents.imitation.hcs import HCSAgent
+from agents.model_me.split import is_perturbed
 from hcs_gym.layout import DT_S
 from hcs_gym.representation import InputRepresentation
 
@@ -39,8 +52,21 @@ TAU = 1
 """tau: a decision every step."""
 SPAN_UNCERTAINTIES = 2.0
 """An uncertain delay D +/- u is covered over D +/- (ceil(SPAN_UNCERTAINTIES u) - 1) steps."""
+EXACT_UNCERTAINTY_STEPS = 0.5
+"""A delay read with at most this uncertainty (the onset's resolution) is read to the step: the
+recipe keeps it and n_s = 2 and does not check it in closed loop."""
 FALLBACK_SPAN_STEPS = 15
 """Without a delay reading the state history reaches this much further back (0.3 s at 50 Hz)."""
+CANDIDATE_DELAYS_STEPS = (0, 5, 10, 15, 20)
+"""Delays of the windows :func:`choose_settings` checks beside the estimate (0 .. 0.4 s)."""
+CANDIDATE_HISTORY = 6
+"""n_s of each window: delay d covers d .. d + 5 steps back, so the windows tile 0 .. 25 steps."""
+CHOICE_MARGIN = 0.1
+"""How much better (in the penalised objective) a window must be to replace a real delay reading:
+about two training seeds' spread of sigma, under a third of one road of three not completed."""
+
+MapValues = Callable[[Callable[[Any], Any], Sequence[Any]], Sequence[Any]]
+"""``map_values(fn, items) -> [fn(item) ...]`` in item order (e.g. :func:`hcs_gym.distributed.map_tasks`)."""
 
 
 class PersonalSettings(NamedTuple):
@@ -54,6 +80,19 @@ class PersonalSettings(NamedTuple):
     """The steering deadband."""
     notes: list[str]
     """How they were read."""
+    delay_uncertainty_steps: float = 0.5
+    """The reading's standard uncertainty, steps; NaN when the estimator fell back (no clear answer
+    to the perturbations)."""
+
+    @property
+    def delay_read(self) -> bool:
+        """Whether the delay was read at all (not the fallback)."""
+        return not math.isnan(self.delay_uncertainty_steps)
+
+    @property
+    def delay_exact(self) -> bool:
+        """Whether the delay was read to the step (uncertainty at most :data:`EXACT_UNCERTAINTY_STEPS`)."""
+        return self.delay_read and self.delay_uncertainty_steps <= EXACT_UNCERTAINTY_STEPS
 
 
 def covering_history(estimate: DelayEstimate) -> tuple[int, int]:
@@ -87,7 +126,95 @@ def estimated_settings(episodes: Sequence[Any]) -> PersonalSettings:
             f"({delay}..{delay + history - 1} steps back)"
         )
     notes.append(f"steering deadband {deadband:.4f} rad (read off the steering changes)")
-    return PersonalSettings(delay, history, deadband, notes)
+    uncertainty = estimate.uncertainty_steps if estimate.warning is None else math.nan
+    return PersonalSettings(delay, history, deadband, notes, uncertainty)
+
+
+class Candidate(NamedTuple):
+    """One (delay, n_s) that :func:`choose_settings` checked, and what its model did."""
+
+    delay_steps: int
+    state_history: int
+    value: float
+    sigma: float
+    completion: float
+
+
+def candidate_windows(estimated: tuple[int, int]) -> list[tuple[int, int]]:
+    """(delay, n_s) to check: the ``estimated`` pair first, then the windows not equal to it."""
+    windows = [(delay, CANDIDATE_HISTORY) for delay in CANDIDATE_DELAYS_STEPS]
+    return [estimated, *[w for w in windows if w != estimated]]
+
+
+def _evaluate_window(problem: Any, window: tuple[int, int]) -> Any:
+    from agents.selection.evaluation import evaluate_point
+
+    delay, history = window
+    point = {"n_s": history, "n_c": HISTORY, "tau": TAU, "delay": delay, "pedal_output": "continuous"}
+    return evaluate_point(problem, point)
+
+
+def choose_settings(
+    training: Sequence[Any],
+    clean_runs: Sequence[Any],
+    settings: PersonalSettings,
+    hidden: int | None = None,
+    map_values: MapValues | None = None,
+) -> tuple[PersonalSettings, list[Candidate]]:
+    """``settings`` (from :func:`estimated_settings`) checked in closed loop against the windows
+    (module docstring): models trained on ``training`` are driven on the roads of ``clean_runs``
+    (recorded episodes without perturbation) and scored against them.
+    ``hidden`` caps the hidden units (at most the search's 5); ``map_values`` runs the evaluations
+    (default: one after another in this process). Returns the settings to train with - ``settings``
+    or a window, with a note - and every candidate's figures (none when the delay was read to the
+    step: such a reading is kept unchecked)."""
+    from agents.selection.evaluation import SearchSettings, make_problem, penalised
+
+    if settings.delay_exact:
+        note = "the delay was read to the step: not checked in closed loop"
+        return settings._replace(notes=[*settings.notes, note]), []
+    if not clean_runs:
+        raise ValueError("choosing the delay needs at least one clean run (without perturbation)")
+    search = SearchSettings(piece_m=None)
+    if hidden is not None:
+        search = SearchSettings(hidden_units=min(hidden, search.hidden_units), piece_m=None)
+    problem = make_problem(list(training), list(clean_runs), search)
+    windows = candidate_windows((settings.delay_steps, settings.state_history))
+    evaluate = partial(_evaluate_window, problem)
+    results = (map_values or (lambda fn, items: [fn(item) for item in items]))(evaluate, windows)
+    candidates = [
+        Candidate(delay, history, penalised(result), result.sigma, result.completion)
+        for (delay, history), result in zip(windows, results, strict=True)
+    ]
+    figures = "; ".join(
+        f"delay {c.delay_steps} n_s {c.state_history}: {c.value:.3f} (sigma {c.sigma:.3f}, "
+        f"completion {c.completion:.0%})"
+        for c in candidates
+    )
+    notes = [*settings.notes, f"checked in closed loop on {len(clean_runs)} road(s): {figures}"]
+    chosen = pick_candidate(candidates, settings.delay_read)
+    if chosen is candidates[0]:
+        notes.append(f"kept the estimate (no window better by more than {margin_of(settings.delay_read)})")
+        return settings._replace(notes=notes), candidates
+    notes.append(
+        f"chosen: delay {chosen.delay_steps} steps, {chosen.state_history} state samples "
+        f"({chosen.value - candidates[0].value:+.3f} over the estimate)"
+    )
+    picked = settings._replace(delay_steps=chosen.delay_steps, state_history=chosen.state_history)
+    return picked._replace(notes=notes), candidates
+
+
+def margin_of(delay_read: bool) -> float:
+    """The margin a window must beat the estimate by: :data:`CHOICE_MARGIN` for a real reading, 0
+    for the fallback."""
+    return CHOICE_MARGIN if delay_read else 0.0
+
+
+def pick_candidate(candidates: Sequence[Candidate], delay_read: bool) -> Candidate:
+    """The estimate (``candidates[0]``) unless the best window's value beats it by more than
+    :func:`margin_of` (module docstring); the first of equal bests."""
+    best = max(candidates, key=lambda c: c.value)
+    return best if best.value > candidates[0].value + margin_of(delay_read) else candidates[0]
 
 
 def personal_representation(delay_steps: int, state_history: int = HISTORY) -> InputRepresentation:
@@ -125,10 +252,16 @@ def train_personal_model(
     random_state: int = 0,
     hidden: int | None = None,
     progress: bool = False,
+    choose: bool = False,
 ) -> tuple[HCSAgent, list[str]]:
     """The person's model fitted on ``training`` with ``validation`` for its stopping rules, the
-    settings estimated on both (:func:`estimated_settings`); and the notes."""
-    settings = estimated_settings([*training, *validation])
+    settings estimated on both (:func:`estimated_settings`) and, with ``choose``, checked in closed
+    loop on the roads of their clean runs (:func:`choose_settings`); and the notes."""
+    runs = [*training, *validation]
+    settings = estimated_settings(runs)
+    if choose:
+        clean = [episode for episode in runs if not is_perturbed(episode)]
+        settings, _ = choose_settings(training, clean, settings, hidden)
     agent = personal_agent(
         settings.delay_steps,
         settings.deadband_rad,
