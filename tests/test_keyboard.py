@@ -12,6 +12,7 @@ from hcs_gym.layout import DT_S, FORCE_MAX_N, FORCE_MIN_N, OBS_V_ETA, OBS_V_XI, 
 from hcs_gym.recording import load, replay
 from hcs_gym.recording.keyboard import (
     ControlKeys,
+    GamepadAxes,
     HumanDriver,
     InputTracker,
     RampRates,
@@ -129,6 +130,21 @@ def test_human_driver_reads_a_gamepad():
     assert state is None and action.dtype == np.float32
     np.testing.assert_allclose(action, [STEER_LIMIT_RAD, FORCE_MIN_N], rtol=1e-6)
     assert driver.params["input"] == "gamepad" and driver.params["joystick_name"] == "fake pad"
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(10.0, 60.0), st.floats(0.0, 1.0))
+def test_a_full_stick_asks_the_same_lateral_acceleration_at_every_speed(speed_mps, stick):
+    """Above 10 m/s the range shrinks as (v0/v)^2, so v^2 * delta (lateral acceleration x L) is fixed."""
+    observation = np.zeros(35, np.float32)
+    observation[OBS_V_ETA] = speed_mps
+    driver = HumanDriver(LOW, HIGH, DT_S, InputTracker(), joystick=_FakeJoystick([-1.0, stick]))
+    steer = float(driver.predict(observation)[0][0])
+    np.testing.assert_allclose(steer * speed_mps**2, STEER_LIMIT_RAD * 10.0**2, rtol=1e-5)
+    assert GamepadAxes().steer_range(5.0) == 1.0  # slower: the whole range
+    assert abs(steer - STEER_LIMIT_RAD * min(1.0, (10.0 / speed_mps) ** 2)) < 1e-6
+    with pytest.raises(ValueError, match="full_range_speed_mps"):
+        GamepadAxes(full_range_speed_mps=0.0)
 
 
 def test_tracker_follows_posted_key_events(event_queue):

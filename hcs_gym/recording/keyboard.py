@@ -14,7 +14,12 @@ power P_f·v a pedal gives grows as v); letting a pedal go stays fast. A 0.2 s t
 
 Gamepad (pygame-ce joystick): one stick's horizontal axis steers (left = +delta), its vertical axis
 (up = gas, down = brake) sets P_f proportionally, both with a dead zone. Analog axes already give a
-person rate-limited hands, so no ramp is added.
+person rate-limited hands, so no ramp is added; but the stick's steering range shrinks with speed
+like the keyboard's rates, as (v0/v)² above ``full_range_speed_mps`` (10 m/s): the lateral
+acceleration of a steering angle grows as v², so full travel then asks about the same lateral
+acceleration at every speed (v0² δ_max / L ≈ 8 m/s², near the tyres' grip) instead of a spin at
+90 km/h, and the stick keeps its resolution where small angles matter. At 25 m/s full travel is
+0.2 · 0.16 = 0.032 rad.
 
 Events are read from pygame's queue by :class:`InputTracker` through the key map every hcs-gym window
 shares (:mod:`hcs_gym.recording.keymap`, which keeps its own set of held keys, so posted events drive it
@@ -42,6 +47,11 @@ class ControlKeys:
     brake: bool = False
 
 
+def speed_factor(speed_mps: float, full_speed_mps: float, power: int) -> float:
+    """min(1, (v0/v)^power) at the car's ``speed_mps``, v0 = ``full_speed_mps``."""
+    return min(1.0, (full_speed_mps / max(abs(float(speed_mps)), 1e-9)) ** power)
+
+
 @dataclass(frozen=True)
 class RampRates:
     """How fast keyboard commands move, per second, up to ``full_rate_speed_mps`` (module docstring)."""
@@ -59,11 +69,11 @@ class RampRates:
 
     def steer_scale(self, speed_mps: float) -> float:
         """The factor on the steering rates at ``speed_mps``: min(1, (v0/v)²)."""
-        return min(1.0, (self.full_rate_speed_mps / max(abs(float(speed_mps)), 1e-9)) ** 2)
+        return speed_factor(speed_mps, self.full_rate_speed_mps, 2)
 
     def pedal_scale(self, speed_mps: float) -> float:
         """The factor on the gas and brake ramps at ``speed_mps``: min(1, v0/v)."""
-        return min(1.0, self.full_rate_speed_mps / max(abs(float(speed_mps)), 1e-9))
+        return speed_factor(speed_mps, self.full_rate_speed_mps, 1)
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
@@ -73,15 +83,23 @@ class RampRates:
 
 @dataclass(frozen=True)
 class GamepadAxes:
-    """Which joystick axes drive, and the dead zone (fraction of full travel) around rest."""
+    """Which joystick axes drive, the dead zone (fraction of full travel) around rest, and the speed
+    up to which full travel reaches the steering stop (module docstring)."""
 
     steer: int = 0
     pedal: int = 1
     deadzone: float = 0.08
+    full_range_speed_mps: float = 10.0
 
     def __post_init__(self) -> None:
         if not 0 <= self.deadzone < 1:
             raise ValueError(f"GamepadAxes.deadzone must be in [0, 1), got {self.deadzone}")
+        if not self.full_range_speed_mps > 0:
+            raise ValueError(f"GamepadAxes.full_range_speed_mps must be > 0, got {self.full_range_speed_mps}")
+
+    def steer_range(self, speed_mps: float) -> float:
+        """The share of the steering stop full travel reaches at ``speed_mps``: min(1, (v0/v)²)."""
+        return speed_factor(speed_mps, self.full_range_speed_mps, 2)
 
 
 DEFAULT_RAMP_RATES = RampRates()
@@ -143,13 +161,15 @@ def gamepad_command(
     low: np.ndarray,
     high: np.ndarray,
     deadzone: float = DEFAULT_GAMEPAD_AXES.deadzone,
+    steer_range: float = 1.0,
 ) -> np.ndarray:
     """Command from stick positions in [−1, 1] (SDL: left and up are negative).
 
-    Stick left → +delta up to ``high[0]``, right → down to ``low[0]``; stick up → P_f up to
-    ``high[1]`` (gas), down → down to ``low[1]`` (brake); linear outside the dead zone.
+    Stick left → +delta up to ``steer_range`` × ``high[0]``, right → down to ``steer_range`` ×
+    ``low[0]`` (:meth:`GamepadAxes.steer_range` of the car's speed); stick up → P_f up to ``high[1]``
+    (gas), down → down to ``low[1]`` (brake); linear outside the dead zone.
     """
-    steer = _deadzoned(steer_axis, deadzone)
+    steer = _deadzoned(steer_axis, deadzone) * steer_range
     pedal = _deadzoned(pedal_axis, deadzone)
     delta = -steer * float(high[0]) if steer < 0 else steer * float(low[0])
     force = -pedal * float(high[1]) if pedal < 0 else pedal * float(low[1])
@@ -171,7 +191,8 @@ class HumanDriver:
     """A person as an SB3-style policy: ``predict`` returns the command their input gives now.
 
     The caller polls ``tracker`` once per frame (for pause and quit as well); ``predict`` advances
-    the keyboard ramp by one step at the observation's speed (|(v_xi, v_eta)|), or reads the gamepad's axes.
+    the keyboard ramp by one step at the observation's speed (|(v_xi, v_eta)|), or reads the gamepad's
+    axes (their steering range at that speed).
     Single env only (a person drives one car); ``episode_start`` re-centres the controls.
     """
 
@@ -209,6 +230,7 @@ class HumanDriver:
             raise ValueError(f"HumanDriver drives one car: observation shape {np.shape(observation)}")
         if episode_start is not None and np.any(episode_start):
             self.command = np.zeros(2)
+        speed_mps = float(np.hypot(observation[OBS_V_XI], observation[OBS_V_ETA]))
         if self.joystick is not None:
             self.command = gamepad_command(
                 self.joystick.get_axis(self.axes.steer),
@@ -216,9 +238,9 @@ class HumanDriver:
                 self.low,
                 self.high,
                 self.axes.deadzone,
+                self.axes.steer_range(speed_mps),
             )
         else:
-            speed_mps = float(np.hypot(observation[OBS_V_XI], observation[OBS_V_ETA]))
             self.command = ramp_command(
                 self.command, self.tracker.controls(), self.low, self.high, self.dt_s, self.rates, speed_mps
             )
