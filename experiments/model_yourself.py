@@ -1,15 +1,14 @@
 """The "model yourself" recipe on drivers it was not tuned on: completion, speed and sigma / ceiling.
 
-For each driver of ``--drivers`` (the scripted presets by default; test drivers by name, through
-:func:`agents.test_drivers.make_test_driver`), an HCS model is made by the recipe a person gets from
-``hcs-gym model-me``: the control delay and steering deadband read off the driver's demonstrations
-(:func:`agents.model_me.training.estimated_settings`, with the state history that covers an uncertain
-delay), checked in closed loop against delay windows on the roads of the driver's clean ``train`` runs
-unless read to the step, with ``--check-delay`` (model-me's option;
-:func:`agents.model_me.training.choose_settings`, as Ray tasks), then
+For each driver of ``--drivers`` (the scripted presets by default; any driver
+:func:`agents.drivers.make_driver` resolves: test and tuning drivers by name, ``MODULE:ATTRIBUTE``), an
+HCS model is made by the recipe a person gets from ``hcs-gym model-me``: the control delay and steering
+deadband read off the driver's demonstrations (:func:`agents.model_me.training.estimated_settings`, with
+the state history that covers an uncertain delay), checked in closed loop against delay windows on the
+roads of the driver's clean ``train`` runs unless read to the step, with ``--check-delay`` (model-me's
+option; :func:`agents.model_me.training.choose_settings`, as Ray tasks), then
 :func:`agents.model_me.training.personal_agent` (n_c = 2, n_r = 15, tau = 1, at most 10 hidden units) -
-no setting chosen per driver. Tuning drivers (:mod:`agents.tuning_drivers`) are accepted by name too,
-for developing the recipe. The demonstrations are recorded as the presets' shipped ones are
+no setting chosen per driver. The demonstrations are recorded as the presets' shipped ones are
 (``recordings/make_recordings.py``: ``train`` 3 clean 2 km runs on roads 100-102, motor-noise seed 1;
 ``perturbed`` 1 run from rest on road 103 with the recipe's pulses; ``test`` 3 clean runs on roads
 200-202, motor-noise seed 2) - the presets' shipped datasets themselves, other drivers' recorded under
@@ -40,12 +39,11 @@ import numpy as np
 
 from agents.compare.recipes import preset_agent, shipped_demonstrations
 from agents.compare.scoring import comparison_roads
+from agents.drivers import driver_label, make_driver
 from agents.imitation.demonstrations import steer_deadband
 from agents.imitation.hcs import HCSAgent
 from agents.model_me.training import HISTORY, choose_settings, estimated_settings, personal_agent
-from agents.scripted import PRESETS, preset
-from agents.test_drivers import make_test_driver
-from agents.tuning_drivers import TUNING_DRIVERS, make_tuning_driver
+from agents.scripted import PRESETS
 from hcs_gym.distributed import map_tasks, ray_session
 from hcs_gym.recording import DriverInfo, load, record_unless_complete
 from hcs_gym.recording.shipped import SHIPPED_ROAD_LENGTH_M, SPLIT_RECIPES, shipped_dataset
@@ -67,22 +65,15 @@ DRIVER_NOISE_SEED = 3
 """Motor-noise seed of the driver on the unseen roads (as ``experiments/hcs_fidelity.py``)."""
 
 
-def driver_policy(name: str, seed: int) -> Any:
-    """The scripted driver ``name`` with motor-noise seed ``seed``: a preset, or a test driver."""
-    if name in PRESETS:
-        return preset(name, seed=seed)
-    if name in TUNING_DRIVERS:
-        return make_tuning_driver(name, seed)
-    return make_test_driver(name, seed)
-
-
-def datasets(name: str, out: Path) -> dict[str, Path]:
-    """split -> the driver's dataset: the shipped ones of a preset, else recorded under ``out`` (reused)."""
-    if name in PRESETS:
-        return {split: shipped_dataset(name, split) for split in ("train", "perturbed", "test")}
+def datasets(spec: str, out: Path) -> dict[str, Path]:
+    """split -> the dataset of driver ``spec`` (:func:`agents.drivers.make_driver`): the shipped ones
+    of a preset, else recorded under ``out`` (reused)."""
+    if spec in PRESETS:
+        return {split: shipped_dataset(spec, split) for split in ("train", "perturbed", "test")}
+    name = driver_label(spec)
     paths = {}
     for split_name, split in SPLIT_RECIPES.items():
-        driver = driver_policy(name, split.noise_seed)
+        driver = make_driver(spec, split.noise_seed)
         paths[split_name] = record_unless_complete(
             driver,
             DriverInfo.of(driver, name, "scripted"),
@@ -113,7 +104,8 @@ def main() -> int:
     start = time.perf_counter()
     print(f"at the start: {machine_line()}", flush=True)
     roads = comparison_roads(args.roads, args.road_seed, 2000.0)
-    paths = {name: datasets(name, args.out) for name in args.drivers}
+    specs = {driver_label(spec): spec for spec in args.drivers}
+    paths = {name: datasets(spec, args.out) for name, spec in specs.items()}
     references = load_driver_runs([p["train"] for p in paths.values()])
     held_out = load_driver_runs([p["test"] for p in paths.values()])
     models: dict[str, list[Any]] = {}
@@ -122,7 +114,7 @@ def main() -> int:
     session = ExitStack()
     if args.check_delay:
         session.enter_context(ray_session())
-    for name in args.drivers:
+    for name in specs:
         demonstrations = load(paths[name]["train"]) + load(paths[name]["perturbed"])
         settings = estimated_settings(demonstrations)
         if args.check_delay:
@@ -132,7 +124,7 @@ def main() -> int:
             print(f"{name}: {'; '.join(settings.notes[-2:])}", flush=True)
         delay, deadband = settings.delay_steps, settings.deadband_rad
         chosen[name] = f"{delay}, {settings.state_history}"
-        _, driver_speed[name], _ = closed_loop(driver_policy(name, DRIVER_NOISE_SEED), roads)
+        _, driver_speed[name], _ = closed_loop(make_driver(specs[name], DRIVER_NOISE_SEED), roads)
         recipes = ["estimated"] + (["known"] if name in PRESETS else [])
         same = name in PRESETS and (delay, settings.state_history, deadband) == (
             PRESETS[name].delay_steps,

@@ -275,8 +275,8 @@ def test_cli_rejects_unknown_presets_and_bad_names(tmp_path, capsys):
     from agents.cli import main
 
     assert main(["record", "--driver", "bob", "--out", str(tmp_path / "b")]) == 2
-    assert (
-        "unknown driver preset 'bob'; known presets: stan, oliver, nora, tom, tim" in capsys.readouterr().err
+    assert "unknown driver 'bob'; named drivers: stan, oliver, nora, tom, tim, two_point" in (
+        capsys.readouterr().err
     )
     assert main(["drive", "--driver", "no name", "--out", str(tmp_path / "c")]) == 2
     assert "driver name" in capsys.readouterr().err

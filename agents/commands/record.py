@@ -1,4 +1,7 @@
-"""``hcs-gym record``: record a scripted driver preset headless into a Minari dataset."""
+"""``hcs-gym record``: record a scripted driver headless into a Minari dataset.
+
+``--driver`` is a preset, a test or tuning driver, or ``MODULE:ATTRIBUTE`` - any SB3-style policy
+class or factory (:func:`agents.drivers.make_driver`)."""
 
 from __future__ import annotations
 
@@ -22,15 +25,17 @@ from agents.commands._options import (
 )
 from agents.commands._outputs import check_dataset_dir, removed_if_left_empty
 
-HELP = "record a scripted driver preset (headless, progress bar) into a Minari dataset"
+HELP = "record a scripted driver (headless, progress bar) into a Minari dataset"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--driver",
         required=True,
-        metavar="PRESET",
-        help=f"a scripted driver preset, of: {listing(PRESET_NAMES)}",
+        metavar="DRIVER",
+        help=f"a scripted driver: a preset, of: {listing(PRESET_NAMES)}; a test or tuning driver "
+        "(docs: Model yourself); or MODULE:ATTRIBUTE, an SB3-style policy class or factory "
+        "(imports and runs that module)",
     )
     add_dataset_arguments(parser)
     parser.add_argument(
@@ -42,11 +47,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agents.scripted import preset
+    from agents.drivers import driver_label, make_driver
     from hcs_gym.recording import DriverInfo, record
 
-    out = output_path(args, args.driver)
-    driver = preset(args.driver, seed=args.noise_seed)
+    name = driver_label(args.driver)
+    out = output_path(args, name)
+    driver = make_driver(args.driver, seed=args.noise_seed)
     check_episode_arguments(args)
     check_speed_argument(args)
     perturbation = perturbation_of(args)
@@ -56,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
         with removed_if_left_empty(out):
             record(
                 driver,
-                DriverInfo.of(driver, args.driver, "scripted"),
+                DriverInfo.of(driver, name, "scripted"),
                 out,
                 n_episodes=args.episodes,
                 road_seed=args.road_seed,
