@@ -42,11 +42,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from model_yourself import datasets, driver_policy
+from model_yourself import datasets
 
 import hcs_gym
 from agents.compare.recipes import HIDDEN_UNITS, SELECTED_FILE
 from agents.compare.scoring import comparison_roads
+from agents.drivers import make_driver
 from agents.imitation.demonstrations import load_episodes
 from agents.imitation.hcs import HCSAgent
 from agents.scripted import PRESETS
@@ -90,7 +91,7 @@ SCALE_TARGET = 1.7
 
 def validation_dataset(name: str, out: Path) -> Path:
     """The driver's validation runs (module docstring) under ``out``: reused when complete."""
-    driver = driver_policy(name, VALIDATION_NOISE_SEED)
+    driver = make_driver(name, VALIDATION_NOISE_SEED)
     return record_unless_complete(
         driver,
         DriverInfo.of(driver, name, "scripted"),
