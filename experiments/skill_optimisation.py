@@ -5,8 +5,11 @@ model is a preset's (:mod:`agents.compare.recipes`: ``preset_agent`` trained on
 ``shipped_demonstrations``, training seed ``--train-seed``), the criterion the ``energy`` index
 (:mod:`agents.skill.index`: energy per km + penalties for failed roads and for lateral acceleration
 above 4 m/s^2), the search :func:`agents.skill.optimise.optimise_skill` (``--iterations``, q = 2,
-the ``--scope`` weights, SPSA seed ``--seed``) on the 20 training roads (random roads 6000-6019,
-1 km). Figures, on the 20 unseen 2 km roads 5000-5019 (the stability gate's):
+the ``--scope`` weights, SPSA seed ``--seed``) on the default training roads (random roads from 6000;
+:data:`~agents.skill.optimise.N_TRAINING_ROADS` of
+:data:`~agents.skill.optimise.TRAINING_ROAD_LENGTH_M`); the defaults were chosen on the selection roads
+7000-7019 by ``experiments/skill_tuning.py``. Figures, on the 20 unseen 2 km roads 5000-5019 (the
+stability gate's), driven once the defaults were chosen:
 
 * J improves by >= 15 %, completion stays >= the original's, and the mean speed of the completed
   episodes (:func:`hcs_gym.reporting.closed_loop`'s figure) stays >= 95 % of the original's;
@@ -14,7 +17,7 @@ the ``--scope`` weights, SPSA seed ``--seed``) on the 20 training roads (random 
 * sigma(driver, model) / ceiling of both models (:func:`hcs_gym.similarity_study.run_study` with the
   preset's shipped recordings, as ``experiments/hcs_fidelity.py``): the cost in human-likeness.
 
-    .venv/bin/python experiments/skill_optimisation.py [--preset stan] [--iterations 40] [--out DIR]
+    .venv/bin/python experiments/skill_optimisation.py [--preset stan] [--iterations N] [--out DIR]
 """
 
 from __future__ import annotations
@@ -27,9 +30,18 @@ import numpy as np
 from agents.compare.recipes import preset_agent, shipped_demonstrations
 from agents.imitation.hcs import HCSAgent
 from agents.scripted import PRESETS
-from agents.skill.gate import check_stable, completion, unseen_roads
+from agents.skill.gate import check_stable, completed_speed, completion, unseen_roads
 from agents.skill.index import skill_index
-from agents.skill.optimise import SPEED_RATIO, optimise_skill
+from agents.skill.optimise import (
+    DEFAULT_ITERATIONS,
+    DEFAULT_SCOPE,
+    N_TRAINING_ROADS,
+    SCOPES,
+    SPEED_RATIO,
+    TRAINING_ROAD_LENGTH_M,
+    TRAINING_ROAD_SEED,
+    optimise_skill,
+)
 from agents.skill.rollouts import drive_models, episodes_on
 from hcs_gym.evaluation import stability_profile
 from hcs_gym.recording.shipped import shipped_dataset
@@ -39,12 +51,6 @@ from hcs_gym.similarity_study import load_driver_runs, model_rollouts, run_study
 IMPROVEMENT_TARGET = 0.15
 RADII_M = (20.0, 30.0, 50.0, 75.0, 100.0, 150.0, 200.0)
 SPEEDS_MPS = (10.0, 15.0, 20.0, 25.0, 30.0, 35.0)
-
-
-def completed_speed(rows: list[dict[str, Any]]) -> float:
-    """Mean average speed of the completed episodes, m/s (NaN if none)."""
-    speeds = [row["average_speed_mps"] for row in rows if row["completed"]]
-    return float(np.mean(speeds)) if speeds else float("nan")
 
 
 def sigma_over_ceiling(name: str, model: HCSAgent) -> tuple[float, float]:
@@ -63,9 +69,14 @@ def mark(passed: bool) -> str:
 def main() -> int:
     parser = script_parser(__doc__)
     parser.add_argument("--preset", default="stan", choices=list(PRESETS), help="whose model (default stan)")
-    parser.add_argument("--iterations", type=int, default=40, help="SPSA iterations (default 40)")
     parser.add_argument(
-        "--scope", default="output", choices=("all", "output"), help="weights (default output)"
+        "--iterations",
+        type=int,
+        default=DEFAULT_ITERATIONS,
+        help=f"SPSA iterations (default {DEFAULT_ITERATIONS})",
+    )
+    parser.add_argument(
+        "--scope", default=DEFAULT_SCOPE, choices=SCOPES, help=f"weights (default {DEFAULT_SCOPE})"
     )
     parser.add_argument("--seed", type=int, default=0, help="SPSA seed (default 0)")
     parser.add_argument("--train-seed", type=int, default=0, help="random_state of training (default 0)")
@@ -141,8 +152,9 @@ def main() -> int:
     print(
         f"Skill optimisation of {args.preset}'s HCS model (training seed {args.train_seed}, fit "
         f"{fit_s:.0f} s): energy index, SPSA {args.iterations} iterations, q = 2, scope {args.scope}, "
-        f"seed {args.seed}; "
-        f"{result.spsa.n_evaluations} evaluations ({result.spsa.n_failed} failed), {spsa_s:.0f} s; "
+        f"seed {args.seed}; {N_TRAINING_ROADS} training roads of {TRAINING_ROAD_LENGTH_M / 1000:g} km from "
+        f"seed {TRAINING_ROAD_SEED}; {result.spsa.n_evaluations} evaluations ({result.spsa.n_failed} "
+        f"failed), {spsa_s:.0f} s; "
         f"total {time.perf_counter() - started:.0f} s\nat the start: {machine}"
     )
     print(markdown_table(rows, ["figure", "original", "optimised", "change", "target", "result"]))

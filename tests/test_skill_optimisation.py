@@ -17,6 +17,8 @@ from agents.scripted import preset
 from agents.skill import gate
 from agents.skill.index import SKILL_INDICES, Penalties, SkillIndex, skill_index
 from agents.skill.optimise import (
+    DEFAULT_ITERATIONS,
+    DEFAULT_SCOPE,
     N_TRAINING_ROADS,
     SCOPES,
     TRAINING_ROAD_LENGTH_M,
@@ -251,6 +253,7 @@ def test_the_names_offered_are_the_libraries_names() -> None:
         TRAINING_ROAD_SEED,
         TRAINING_ROAD_LENGTH_M,
     )
+    assert (defaults.scope, defaults.iterations) == (DEFAULT_SCOPE, DEFAULT_ITERATIONS)
 
 
 @pytest.mark.xdist_group("ray")

@@ -39,7 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--out", type=Path, required=True, metavar="MODEL2", help="optimised model file to write"
     )
     parser.add_argument(
-        "--iterations", type=int_in(1, MAX_ITERATIONS), default=30, metavar="N", help="SPSA iterations"
+        "--iterations", type=int_in(1, MAX_ITERATIONS), default=40, metavar="N", help="SPSA iterations"
     )
     parser.add_argument(
         "--scope",

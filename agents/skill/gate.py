@@ -3,11 +3,14 @@
 Stable = completes at least :data:`STABLE_COMPLETION` (90 %) of :data:`N_TEST_ROADS` (20) unseen 2 km
 random roads, seeds :data:`TEST_ROAD_SEED` .. + 19 (5000-5019: the unseen roads of
 ``experiments/hcs_fidelity.py``, on which no model of the project is trained). The same roads are the
-test roads of an optimisation; its training roads (:mod:`agents.skill.optimise`) are others.
+test roads of an optimisation; its training roads (:mod:`agents.skill.optimise`, 6000 on) are others, and
+the search's settings are chosen on a third set, the selection roads 7000-7019
+(:func:`selection_roads`, ``experiments/skill_tuning.py``), driven by neither the search nor the report.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -16,6 +19,8 @@ from agents.skill.rollouts import drive_models, episodes_on
 TEST_ROAD_SEED = 5000
 N_TEST_ROADS = 20
 TEST_ROAD_LENGTH_M = 2000.0
+SELECTION_ROAD_SEED = 7000
+"""First of the :data:`N_TEST_ROADS` 2 km selection roads the search's settings are chosen on."""
 STABLE_COMPLETION = 0.9
 """Share of the test roads a stable model completes, at least."""
 
@@ -32,6 +37,17 @@ def random_roads(seed: int, count: int, length_m: float) -> list[dict[str, Any]]
 def unseen_roads() -> list[dict[str, Any]]:
     """The 20 unseen 2 km test roads (module docstring)."""
     return random_roads(TEST_ROAD_SEED, N_TEST_ROADS, TEST_ROAD_LENGTH_M)
+
+
+def selection_roads() -> list[dict[str, Any]]:
+    """The 20 2 km selection roads (module docstring): like the test roads, other seeds."""
+    return random_roads(SELECTION_ROAD_SEED, N_TEST_ROADS, TEST_ROAD_LENGTH_M)
+
+
+def completed_speed(rows: Sequence[Mapping[str, Any]]) -> float:
+    """Mean average speed (progress / time) of the completed episodes ``rows``, m/s (NaN if none)."""
+    speeds = [float(row["average_speed_mps"]) for row in rows if row["completed"]]
+    return sum(speeds) / len(speeds) if speeds else math.nan
 
 
 def completion(rows: Sequence[Mapping[str, Any]]) -> float:

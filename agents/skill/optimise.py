@@ -63,6 +63,9 @@ FIRST_STEP = 0.3
 """SPSA's calibrated first step of the largest component, in weight steps (at most twice this later)."""
 SCOPES = ("all", "output")
 """Which weights theta holds: all of them, or the output weights only (the linear read-out)."""
+DEFAULT_SCOPE = "output"
+DEFAULT_ITERATIONS = 40
+"""SPSA iterations by default."""
 DEFAULT_Q = 2
 """Gradient estimates per iteration (2 q = 4 perturbed models driven together)."""
 
@@ -102,7 +105,7 @@ class SkillObjective:
     speed_ratio: float = SPEED_RATIO
     use_ray: bool = False
     env_kwargs: Mapping[str, Any] | None = None
-    scope: str = "output"
+    scope: str = DEFAULT_SCOPE
     measures: list[Measure] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -154,14 +157,14 @@ def optimise_skill(
     agent: HCSAgent,
     index: SkillIndex,
     *,
-    iterations: int = 30,
+    iterations: int = DEFAULT_ITERATIONS,
     q: int = DEFAULT_Q,
     seed: int = 0,
     roads: Sequence[Any] | None = None,
     relative_step: float = RELATIVE_STEP,
     perturbation: float = PERTURBATION,
     first_step: float = FIRST_STEP,
-    scope: str = "output",
+    scope: str = DEFAULT_SCOPE,
     speed_ratio: float = SPEED_RATIO + SPEED_MARGIN,
     use_ray: bool = False,
     origin: Mapping[str, Any] | None = None,
