@@ -50,7 +50,7 @@ def _assert_intact(path: Path, at_least: int) -> int:
 def test_sigkill_after_n_episodes_leaves_n_readable_episodes(tmp_path):
     path = tmp_path / "stan-v0"
     process = subprocess.Popen(
-        _cli("record", "--driver", "stan", "--episodes", "50", "--out", str(path), *ROAD, "--quiet"),
+        _cli("record", "--driver", "stan", "--episodes", "5000", "--out", str(path), *ROAD, "--quiet"),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
     )
@@ -132,7 +132,7 @@ def test_sigkill_in_the_middle_of_writing_an_episode(tmp_path):
 def test_ctrl_c_keeps_the_committed_episodes(tmp_path):
     path = tmp_path / "tom"
     process = subprocess.Popen(
-        _cli("record", "--driver", "tom", "--episodes", "50", "--out", str(path), *ROAD, "--quiet"),
+        _cli("record", "--driver", "tom", "--episodes", "5000", "--out", str(path), *ROAD, "--quiet"),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
