@@ -129,6 +129,12 @@ def test_sigkill_in_the_middle_of_writing_an_episode(tmp_path):
     assert not list((path / "data/episodes").glob(".*"))  # the leftover is gone
 
 
+def _default_sigint() -> None:
+    """Ctrl-C as in a terminal: a test run started in the background (SIGINT ignored, as POSIX
+    shells without job control start background jobs) would pass the ignoring on to the child."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_keeps_the_committed_episodes(tmp_path):
     path = tmp_path / "tom"
     process = subprocess.Popen(
@@ -136,6 +142,7 @@ def test_ctrl_c_keeps_the_committed_episodes(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_default_sigint,
     )
     _wait_for(process, lambda: _committed(path) >= 2)
     os.kill(process.pid, signal.SIGINT)
