@@ -35,7 +35,10 @@ def _wait_for(process: subprocess.Popen, condition, timeout_s: float = 120.0) ->
     deadline = time.monotonic() + timeout_s
     while not condition():
         assert process.poll() is None, process.communicate()
-        assert time.monotonic() < deadline, "the recording made no progress"
+        if time.monotonic() >= deadline:
+            process.kill()  # a failed test leaves no recording running
+            process.wait()
+            raise AssertionError("the recording made no progress")
         time.sleep(0.02)
 
 
@@ -144,9 +147,14 @@ def test_ctrl_c_keeps_the_committed_episodes(tmp_path):
         text=True,
         preexec_fn=_default_sigint,
     )
-    _wait_for(process, lambda: _committed(path) >= 2)
-    os.kill(process.pid, signal.SIGINT)
-    _, stderr = process.communicate(timeout=60)
+    try:
+        _wait_for(process, lambda: _committed(path) >= 2)
+        os.kill(process.pid, signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:  # a failed test leaves no recording running
+            process.kill()
+            process.wait()
     assert process.returncode == 130 and "interrupted" in stderr
     episodes = load(path)
     assert len(episodes) >= 2
