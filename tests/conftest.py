@@ -1,5 +1,5 @@
 """Test-wide settings: headless SDL and matplotlib, never a window or a download; the shared local Ray
-instance."""
+instance; pygame's event queue for tests that post key events."""
 
 import os
 from collections.abc import Iterator
@@ -21,3 +21,15 @@ def ray_local(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
 
     with ray_session(num_cpus=2, temp_dir=tmp_path_factory.getbasetemp()):
         yield
+
+
+@pytest.fixture
+def event_queue() -> Iterator[None]:
+    """pygame's event queue, empty before and after the test (for posted key events)."""
+    import pygame
+
+    pygame.display.init()
+    pygame.event.clear()
+    yield
+    if pygame.display.get_init():  # a closed human window quits the display
+        pygame.event.clear()

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from itertools import count
 
 import numpy as np
@@ -35,15 +35,6 @@ from hcs_gym.render.pace import PaceMeter
 
 Script = dict[int, list[tuple[int, bool]]]
 """Key events (key, down) posted at the driving frame showing step k of a run."""
-
-
-@pytest.fixture
-def event_queue() -> Iterator[None]:
-    pygame.display.init()
-    pygame.event.clear()
-    yield
-    if pygame.display.get_init():
-        pygame.event.clear()
 
 
 @pytest.fixture

@@ -27,14 +27,6 @@ HIGH = np.array([STEER_LIMIT_RAD, FORCE_MAX_N])
 RATES = RampRates()
 
 
-@pytest.fixture
-def event_queue():
-    pygame.display.init()
-    pygame.event.clear()
-    yield
-    pygame.event.clear()
-
-
 def _post(key: int, down: bool = True) -> None:
     pygame.event.post(pygame.event.Event(pygame.KEYDOWN if down else pygame.KEYUP, key=key))
 

@@ -4,7 +4,6 @@ the apprentice instead of a keyboard; the recorded advice, flags and p(t); the t
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
 from pathlib import Path
 
 import gymnasium as gym
@@ -43,15 +42,6 @@ def profile(tmp_path_factory: pytest.TempPathFactory) -> TeacherProfile:
     reference = StochasticSimilarity(codebook_size=8, n_states=4, random_state=0).fit(rollouts)
     path = reference.save(directory / "small.reference.npz")
     return teacher_profile(teacher, directory, path, WINDOW, n_roads=1, road_length_m=300.0)
-
-
-@pytest.fixture
-def event_queue() -> Iterator[None]:
-    pygame.display.init()
-    pygame.event.clear()
-    yield
-    if pygame.display.get_init():
-        pygame.event.clear()
 
 
 def _post(key: int) -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -28,15 +27,6 @@ from hcs_gym.render.window import Window, WindowClosedError, WindowLostError
 
 ROAD_XY = np.array([[0.0, 0.0], [500.0, 0.0]])
 POSE = np.array([10.0, 0.0, 0.0])
-
-
-@pytest.fixture
-def event_queue() -> Iterator[None]:
-    pygame.display.init()
-    pygame.event.clear()
-    yield
-    if pygame.display.get_init():  # a closed human window quits the display
-        pygame.event.clear()
 
 
 def _post(key: int) -> None:
