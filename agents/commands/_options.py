@@ -422,6 +422,22 @@ def check_drive_window_arguments(args: argparse.Namespace) -> None:
     check_speed_argument(args)
 
 
+def drive_session_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The :func:`hcs_gym.recording.session.drive_session` keyword arguments that the dataset options
+    (:func:`add_dataset_arguments`) and the drive-window options (:func:`add_drive_window_arguments`)
+    give (drive, teach)."""
+    return {
+        "n_episodes": args.episodes,
+        "road_seed": args.road_seed,
+        "road_length_m": args.road_length,
+        "mode": write_mode(args),
+        "input_mode": args.input,
+        "speed_mps": args.speed,
+        "countdown_s": args.countdown,
+        "render_mode": "rgb_array" if args.headless else "human",
+    }
+
+
 def add_perturbation_arguments(parser: argparse.ArgumentParser) -> None:
     """``--perturb STEER_RAD FORCE_N`` and ``--perturb-hold/-fraction/-seed`` (record, drive)."""
     parser.add_argument(

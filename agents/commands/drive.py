@@ -13,6 +13,7 @@ from agents.commands._options import (
     check_drive_window_arguments,
     check_driver_name,
     check_episode_arguments,
+    drive_session_options,
     output_path,
     perturbation_of,
     write_mode,
@@ -71,17 +72,10 @@ def run(args: argparse.Namespace) -> int:
         result = drive_session(
             args.driver,
             out,
-            n_episodes=args.episodes,
-            road_seed=args.road_seed,
-            road_length_m=args.road_length,
-            mode=write_mode(args),
-            input_mode=args.input,
+            **drive_session_options(args),
             rates=rates,
             axes=axes,
-            speed_mps=args.speed,
-            countdown_s=args.countdown,
             perturbation=perturbation,
-            render_mode="rgb_array" if args.headless else "human",
         )
     for index, reason in zip(result.episodes, result.end_reasons, strict=True):
         print(f"episode {index}: {reason}")

@@ -11,6 +11,7 @@ from agents.commands._options import (
     check_drive_window_arguments,
     check_driver_name,
     check_episode_arguments,
+    drive_session_options,
     int_in,
     output_path,
     write_mode,
@@ -104,19 +105,7 @@ def run(args: argparse.Namespace) -> int:
     coach = Coach(Advisor(teachers, args.blend), profile, tone=tone)
     try:
         with removed_if_left_empty(out):
-            result = drive_session(
-                args.driver,
-                out,
-                n_episodes=args.episodes,
-                road_seed=args.road_seed,
-                road_length_m=args.road_length,
-                mode=write_mode(args),
-                input_mode=args.input,
-                speed_mps=args.speed,
-                countdown_s=args.countdown,
-                render_mode="rgb_array" if args.headless else "human",
-                companion=coach,
-            )
+            result = drive_session(args.driver, out, **drive_session_options(args), companion=coach)
     finally:
         if tone is not None:
             tone.close()
