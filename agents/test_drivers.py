@@ -292,15 +292,17 @@ class BandedDriver(DelayedDriver):
     Wanted steering: ``gain`` times the mean visual angle of the median points from ``span_s[0] v``
     to ``span_s[1] v`` ahead (at least 10 m; five points), plus motor noise ``steer_noise_rad``;
     the wheel moves to the nearest notch of ``notch_rad`` when the wanted angle is more than
-    ``switch_notches`` notches from it. Pedal: the level index (memory[:, 0]) into
-    :data:`PEDAL_LEVELS_N` goes up one when the speed is more than ``band_mps`` below the
-    :class:`SpeedLoop` target, down one when more than ``band_mps`` above it, at most once every
-    ``pedal_dwell_s`` (it starts coasting); ``force_noise_n`` is added to the level. memory[:, 0] the
-    level index, [:, 1] steps since the last change, [:, 2] 1 once it has decided.
+    ``switch_notches`` notches from it. Pedal: the level in :data:`PEDAL_LEVELS_N` goes up one when
+    the speed is more than ``band_mps`` below the :class:`SpeedLoop` target, down one when more than
+    ``band_mps`` above it, at most once every ``pedal_dwell_s``; ``force_noise_n`` is added to the
+    level. memory[:, 0] the level counted from coasting (so a new car coasts), [:, 1] steps since the
+    last change.
     """
 
     PEDAL_LEVELS_N = (-1800.0, -700.0, 0.0, 600.0, 1200.0)
     """The five pedal levels, N (hard brake, brake, coast, cruise, gas)."""
+    COAST_LEVEL = 2
+    """Index of coasting (0 N) in :data:`PEDAL_LEVELS_N`."""
 
     def __init__(
         self,
@@ -346,9 +348,9 @@ class BandedDriver(DelayedDriver):
         step = np.where(error > self.band_mps, 1.0, np.where(error < -self.band_mps, -1.0, 0.0))
         changed = ready & (step != 0.0)
         top = len(self.PEDAL_LEVELS_N) - 1
-        level = np.where(memory[:, 2] > 0.0, memory[:, 0], 2.0)  # start coasting
+        level = self.COAST_LEVEL + memory[:, 0]
         level = np.where(changed, np.clip(level + step, 0.0, top), level)
-        memory[:, 0], memory[:, 2] = level, 1.0
+        memory[:, 0] = level - self.COAST_LEVEL
         memory[changed, 1] = 0.0
         levels = np.asarray(self.PEDAL_LEVELS_N)[level.astype(np.int64)]
         command[:, 1] = levels + self.force_noise_n * noise[:, 1]
