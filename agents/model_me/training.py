@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from functools import partial
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -177,7 +178,7 @@ def choose_settings(
         raise ValueError("choosing the delay needs at least one clean run (without perturbation)")
     search = SearchSettings(piece_m=None)
     if hidden is not None:
-        search = SearchSettings(hidden_units=min(hidden, search.hidden_units), piece_m=None)
+        search = replace(search, hidden_units=min(hidden, search.hidden_units))
     problem = make_problem(list(training), list(clean_runs), search)
     windows = candidate_windows((settings.delay_steps, settings.state_history))
     evaluate = partial(_evaluate_window, problem)
@@ -200,8 +201,10 @@ def choose_settings(
         f"chosen: delay {chosen.delay_steps} steps, {chosen.state_history} state samples "
         f"({chosen.value - candidates[0].value:+.3f} over the estimate)"
     )
-    picked = settings._replace(delay_steps=chosen.delay_steps, state_history=chosen.state_history)
-    return picked._replace(notes=notes), candidates
+    picked = settings._replace(
+        delay_steps=chosen.delay_steps, state_history=chosen.state_history, notes=notes
+    )
+    return picked, candidates
 
 
 def margin_of(delay_read: bool) -> float:
