@@ -111,55 +111,54 @@ def main() -> int:
     models: dict[str, list[Any]] = {}
     closed: dict[tuple[str, str], list[tuple[float, float]]] = {}
     notes, driver_speed, chosen = [], {}, {}
-    session = ExitStack()
-    if args.check_delay:
-        session.enter_context(ray_session())
-    for name in specs:
-        demonstrations = load(paths[name]["train"]) + load(paths[name]["perturbed"])
-        settings = estimated_settings(demonstrations)
+    with ExitStack() as session:  # a Ray session only for the delay check
         if args.check_delay:
-            settings, _ = choose_settings(
-                demonstrations, load(paths[name]["train"]), settings, args.hidden, map_tasks
-            )
-            print(f"{name}: {'; '.join(settings.notes[-2:])}", flush=True)
-        delay, deadband = settings.delay_steps, settings.deadband_rad
-        chosen[name] = f"{delay}, {settings.state_history}"
-        _, driver_speed[name], _ = closed_loop(make_driver(specs[name], DRIVER_NOISE_SEED), roads)
-        recipes = ["estimated"] + (["known"] if name in PRESETS else [])
-        same = name in PRESETS and (delay, settings.state_history, deadband) == (
-            PRESETS[name].delay_steps,
-            HISTORY,
-            steer_deadband(demonstrations),
-        )
-        known = f", known delay {PRESETS[name].delay_steps}" if name in PRESETS else ""
-        notes.append(
-            f"{name}: {settings.notes[0]}{known}; model delay {delay}, n_s {settings.state_history}, "
-            f"deadband {deadband:.4f} rad"
-            + (" (the known settings: one fit serves both recipes)" if same else "")
-            + (f"; {settings.notes[-1]}" if args.check_delay else "")
-        )
-        for seed in args.train_seeds:
-            fitted: dict[str, HCSAgent] = {}
-            fitted["estimated"] = personal_agent(
-                delay, deadband, seed, args.hidden, settings.state_history
-            ).fit(demonstrations)
-            if "known" in recipes:
-                overrides = {} if args.hidden is None else {"max_hidden_units": args.hidden}
-                fitted["known"] = (
-                    fitted["estimated"]
-                    if same
-                    else preset_agent(name, seed, **overrides).fit(shipped_demonstrations(name))
+            session.enter_context(ray_session())
+        for name in specs:
+            demonstrations = load(paths[name]["train"]) + load(paths[name]["perturbed"])
+            settings = estimated_settings(demonstrations)
+            if args.check_delay:
+                settings, _ = choose_settings(
+                    demonstrations, load(paths[name]["train"]), settings, args.hidden, map_tasks
                 )
-            scored: dict[int, tuple[list[Any], tuple[float, float]]] = {}  # one fit serving both recipes
-            for recipe, agent in fitted.items():
-                label = f"{name}'s HCS model ({recipe} delay, seed {seed})"
-                if id(agent) not in scored:
-                    runs = roll_out(agent, drives_like(held_out[name]), name, label, progress=False)
-                    scored[id(agent)] = runs, closed_loop(agent, roads)[:2]
-                models[label], (completion, speed) = scored[id(agent)]
-                closed.setdefault((name, recipe), []).append((completion, speed))
-                print(f"{label}: completion {completion:.0%}, speed {speed:.2f} m/s", flush=True)
-    session.close()
+                print(f"{name}: {'; '.join(settings.notes[-2:])}", flush=True)
+            delay, deadband = settings.delay_steps, settings.deadband_rad
+            chosen[name] = f"{delay}, {settings.state_history}"
+            _, driver_speed[name], _ = closed_loop(make_driver(specs[name], DRIVER_NOISE_SEED), roads)
+            recipes = ["estimated"] + (["known"] if name in PRESETS else [])
+            same = name in PRESETS and (delay, settings.state_history, deadband) == (
+                PRESETS[name].delay_steps,
+                HISTORY,
+                steer_deadband(demonstrations),
+            )
+            known = f", known delay {PRESETS[name].delay_steps}" if name in PRESETS else ""
+            notes.append(
+                f"{name}: {settings.notes[0]}{known}; model delay {delay}, n_s {settings.state_history}, "
+                f"deadband {deadband:.4f} rad"
+                + (" (the known settings: one fit serves both recipes)" if same else "")
+                + (f"; {settings.notes[-1]}" if args.check_delay else "")
+            )
+            for seed in args.train_seeds:
+                fitted: dict[str, HCSAgent] = {}
+                fitted["estimated"] = personal_agent(
+                    delay, deadband, seed, args.hidden, settings.state_history
+                ).fit(demonstrations)
+                if "known" in recipes:
+                    overrides = {} if args.hidden is None else {"max_hidden_units": args.hidden}
+                    fitted["known"] = (
+                        fitted["estimated"]
+                        if same
+                        else preset_agent(name, seed, **overrides).fit(shipped_demonstrations(name))
+                    )
+                scored: dict[int, tuple[list[Any], tuple[float, float]]] = {}  # one fit serving both recipes
+                for recipe, agent in fitted.items():
+                    label = f"{name}'s HCS model ({recipe} delay, seed {seed})"
+                    if id(agent) not in scored:
+                        runs = roll_out(agent, drives_like(held_out[name]), name, label, progress=False)
+                        scored[id(agent)] = runs, closed_loop(agent, roads)[:2]
+                    models[label], (completion, speed) = scored[id(agent)]
+                    closed.setdefault((name, recipe), []).append((completion, speed))
+                    print(f"{label}: completion {completion:.0%}, speed {speed:.2f} m/s", flush=True)
     groups, recorded = study_groups(references, held_out)
     matrix = similarity_table({**groups, **models}, recorded)
     labels = list(matrix.labels)
