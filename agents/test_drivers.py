@@ -21,6 +21,16 @@ the representation's delay is ``delay_steps``), motor noise and parameters, and 
   wheel only in whole notches of ``notch_rad`` (a notch is taken once the wanted angle is more than
   ``switch_notches`` notches away: hysteresis), and its pedal takes one of five fixed levels, moved
   one level at a time when the speed error leaves a band.
+* :class:`PreviewDriver` - an optimal-preview steering law (after MacAdam, 1981): the path
+  curvature that best puts the car, predicted on an arc from its lateral velocity, onto the median
+  at three preview times (least squares), turned into a wheel angle by the steady-state cornering
+  relation with understeer, the hands moving toward it at a limited rate; its pedal follows a
+  proportional speed law through a first-order lag of the foot.
+* :class:`SpringHandsDriver` - a soft-saturating aim law with second-order hands: the wanted angle
+  is ``max_rad * tanh(theta / theta0_rad)`` of the aim point's visual angle theta plus a damping
+  share of its rate, and the wheel follows it as a damped spring (natural frequency, damping
+  ratio), so it overshoots a little; its pedal lifts off ahead of bends (a share of the lateral
+  acceleration the bend ahead will ask) on top of a proportional speed law.
 
 Noise is a pure function of ``seed``, the episode's first observation and the step (the presets'
 hashed normals), so a driver reproduces an episode exactly.
@@ -48,6 +58,7 @@ from hcs_gym.layout import (
     FORCE_MAX_N,
     FORCE_MIN_N,
     OBS_V_ETA,
+    OBS_V_XI,
     STEER_LIMIT_RAD,
 )
 
@@ -161,19 +172,30 @@ def _visual_angle(observations: np.ndarray, distance_m: np.ndarray) -> np.ndarra
     return np.arctan2(point[:, 1], point[:, 0])
 
 
+GAIN_SCALE = 0.35
+"""The scale of :class:`TwoPointDriver`'s gains (its docstring says how it was chosen)."""
+
+
 class TwoPointDriver(DelayedDriver):
     """Salvucci & Gray's two-point steering (module docstring) on the perceived o_{k - delay}:
     ``delta_k = delta_{k-1} + k_far d(theta_far) + k_near d(theta_near) + k_int theta_near dt`` plus
     motor noise ``steer_noise_rad`` per step (a random walk of the hands, corrected by the loop);
     the near point lies ``near_m`` ahead, the far point ``far_time_s * v`` ahead (10 .. 100 m); the
-    pedal is :class:`SpeedLoop` plus noise ``force_noise_n``. memory[:, 0]: the speed integral."""
+    pedal is :class:`SpeedLoop` plus noise ``force_noise_n``. memory[:, 0]: the speed integral.
+
+    The gains are the ratios 1 : 0.6 : 0.6 scaled by the largest of 1, 0.7, 0.5, 0.35, 0.25 at which
+    the driver itself completes five 2 km roads from seed 6000 without a step at the steering limit
+    (:data:`GAIN_SCALE`; judged on the driver's own runs, no model trained). At scale 1 it drove a
+    full-lock limit cycle (|delta| at 0.2 rad on 47 % of the steps, 0.7 Hz, lateral acceleration
+    5.3 m/s^2 rms): a relay, not a driver; at 0.7 and 0.5 it left every road; at 0.35 its largest
+    angle is 0.061 rad (the presets' 0.064 .. 0.089) at 1.5 m/s^2 rms (docs, "Model yourself")."""
 
     def __init__(
         self,
         delay_steps: int = 10,
-        k_far: float = 1.0,
-        k_near: float = 0.6,
-        k_int: float = 0.6,
+        k_far: float = GAIN_SCALE * 1.0,
+        k_near: float = GAIN_SCALE * 0.6,
+        k_int: float = GAIN_SCALE * 0.6,
         near_m: float = 8.0,
         far_time_s: float = 1.6,
         speed: SpeedLoop = SpeedLoop(preferred_speed_mps=22.0, lat_accel_mps2=2.5),
@@ -357,12 +379,174 @@ class BandedDriver(DelayedDriver):
         return command, memory
 
 
+class PreviewDriver(DelayedDriver):
+    """Optimal-preview steering and a lagged pedal (module docstring) on the perceived o_{k - delay}.
+
+    Steering: with d_j = v t_j (10 .. 100 m) for t_j in ``preview_times_s``, y_j the median's lateral
+    position at d_j and v_y the lateral velocity, the curvature
+    ``kappa = sum((y_j - v_y t_j) d_j^2 / 2) / sum((d_j^2 / 2)^2)`` (least squares of the arc
+    ``y = v_y t + kappa d^2 / 2``) gives the wanted angle ``gain * kappa * (L + K v^2)`` (L the
+    wheelbase, K the understeer gradient of :data:`hcs_gym.dynamics.DEFAULT_VEHICLE`) plus motor
+    noise ``steer_noise_rad``; the wheel moves toward it by at most ``hand_rate_radps``. Pedal: the
+    wanted force ``mass * accel_gain_per_s * (target - v)`` plus the resistance (:class:`SpeedLoop`'s
+    target), followed through a lag ``pedal_lag_s``, plus noise ``force_noise_n``. Its gains were set
+    only so that it drives its own roads (five 2 km roads from seed 6000, none at the steering
+    limit), before any model was trained on it.
+    """
+
+    def __init__(
+        self,
+        delay_steps: int = 11,
+        preview_times_s: tuple[float, ...] = (0.6, 1.0, 1.4),
+        gain: float = 1.0,
+        hand_rate_radps: float = 0.15,
+        accel_gain_per_s: float = 0.5,
+        pedal_lag_s: float = 0.6,
+        speed: SpeedLoop = SpeedLoop(preferred_speed_mps=21.0, lat_accel_mps2=2.8),
+        steer_noise_rad: float = 0.001,
+        force_noise_n: float = 50.0,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(delay_steps, steer_noise_rad, force_noise_n, seed)
+        for name, value in (("hand_rate_radps", hand_rate_radps), ("pedal_lag_s", pedal_lag_s)):
+            if not (np.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+        self.preview_times_s = np.asarray(preview_times_s, dtype=np.float64)
+        self.gain, self.speed = float(gain), speed
+        self.hand_step_rad = float(hand_rate_radps) * DT_S
+        self.accel_gain_per_s = float(accel_gain_per_s)
+        self.pedal_share = 1.0 - float(np.exp(-DT_S / pedal_lag_s))
+        vehicle = DEFAULT_VEHICLE
+        self.wheelbase_m = vehicle.cg_to_front_m + vehicle.cg_to_rear_m
+        self.understeer_s2pm = (
+            vehicle.mass_kg
+            / self.wheelbase_m
+            * (
+                vehicle.cg_to_rear_m / vehicle.cornering_stiffness_front_npr
+                - vehicle.cg_to_front_m / vehicle.cornering_stiffness_rear_npr
+            )
+        )
+        self.params.update(preview_times_s=list(preview_times_s), gain=gain, hand_rate_radps=hand_rate_radps)
+        self.params.update(accel_gain_per_s=accel_gain_per_s, pedal_lag_s=pedal_lag_s, speed=vars(speed))
+
+    def wanted_steering(self, observations: np.ndarray) -> np.ndarray:
+        """(n,) rad: the optimal-preview wheel angle (class docstring), without noise."""
+        speed = np.maximum(observations[:, OBS_V_ETA], 0.0)
+        points = preview_points(observations)
+        numerator = np.zeros(len(observations))
+        denominator = np.zeros(len(observations))
+        for time_s in self.preview_times_s:
+            distance = np.clip(time_s * speed, 10.0, 100.0)
+            lateral = point_ahead(points, distance)[:, 1]
+            reach = 0.5 * distance**2
+            numerator += (lateral - observations[:, OBS_V_XI] * time_s) * reach
+            denominator += reach**2
+        curvature = numerator / denominator
+        return self.gain * curvature * (self.wheelbase_m + self.understeer_s2pm * speed**2)
+
+    def _decide(
+        self, seen: np.ndarray, before: np.ndarray, command: np.ndarray, memory: np.ndarray, noise: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        wanted = self.wanted_steering(seen) + self.steer_noise_rad * noise[:, 0]
+        command[:, 0] += np.clip(wanted - command[:, 0], -self.hand_step_rad, self.hand_step_rad)
+        speed = seen[:, OBS_V_ETA]
+        force = DEFAULT_VEHICLE.mass_kg * self.accel_gain_per_s * (self.speed.target(seen) - speed)
+        force = force + DEFAULT_VEHICLE.resistance_n(speed)
+        command[:, 1] += self.pedal_share * (force - command[:, 1]) + self.force_noise_n * noise[:, 1]
+        return command, memory
+
+
+class SpringHandsDriver(DelayedDriver):
+    """Soft-saturating aim, second-order hands, lift-off pedal (module docstring) on o_{k - delay}.
+
+    Wanted angle ``max_rad tanh(theta / theta0_rad) + damping_s d(theta)/dt`` (theta the visual
+    angle of the median ``aim_time_s v`` ahead, 10 .. 100 m) plus motor noise ``steer_noise_rad``;
+    the wheel angle delta with rate omega (memory[:, 0]) follows ``d(omega)/dt = w^2 (wanted -
+    delta) - 2 zeta w omega`` (w = 2 pi ``hands_hz``, zeta = ``hands_damping``; semi-implicit Euler per
+    step). Pedal: ``mass (speed_gain_per_s (target - v) - lift_share v^2 |kappa|)`` plus the resistance,
+    kappa the sharpest curvature ``lift_window_s`` ahead, target :class:`SpeedLoop`'s, plus noise
+    ``force_noise_n``. Its gains were set only so that it drives its own roads (five 2 km roads from
+    seed 6000, none at the steering limit), before any model was trained on it: with theta0 0.12 rad
+    (a slope of 0.75 at the centre) it oscillated and left one road; with 0.4 rad it drove all five.
+    """
+
+    def __init__(
+        self,
+        delay_steps: int = 14,
+        aim_time_s: float = 1.2,
+        max_rad: float = 0.09,
+        theta0_rad: float = 0.4,
+        damping_s: float = 0.15,
+        hands_hz: float = 1.2,
+        hands_damping: float = 0.6,
+        speed_gain_per_s: float = 0.4,
+        lift_share: float = 0.3,
+        lift_window_s: tuple[float, float] = (0.5, 2.0),
+        speed: SpeedLoop = SpeedLoop(preferred_speed_mps=22.5, lat_accel_mps2=3.0),
+        steer_noise_rad: float = 0.0015,
+        force_noise_n: float = 60.0,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(delay_steps, steer_noise_rad, force_noise_n, seed)
+        for name, value in (
+            ("theta0_rad", theta0_rad),
+            ("hands_hz", hands_hz),
+            ("hands_damping", hands_damping),
+        ):
+            if not (np.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+        self.aim_time_s, self.max_rad, self.theta0_rad = float(aim_time_s), float(max_rad), float(theta0_rad)
+        self.damping_s = float(damping_s)
+        self.omega_rad_s = 2.0 * np.pi * float(hands_hz)
+        self.zeta = float(hands_damping)
+        self.speed_gain_per_s, self.lift_share = float(speed_gain_per_s), float(lift_share)
+        self.lift_window_s, self.speed = (float(lift_window_s[0]), float(lift_window_s[1])), speed
+        self.params.update(aim_time_s=aim_time_s, max_rad=max_rad, theta0_rad=theta0_rad, damping_s=damping_s)
+        self.params.update(hands_hz=hands_hz, hands_damping=hands_damping, speed_gain_per_s=speed_gain_per_s)
+        self.params.update(lift_share=lift_share, lift_window_s=list(self.lift_window_s), speed=vars(speed))
+
+    def aim_angle(self, observations: np.ndarray) -> np.ndarray:
+        """(n,) rad: the visual angle of the aim point."""
+        distance = np.clip(self.aim_time_s * np.maximum(observations[:, OBS_V_ETA], 0.0), 10.0, 100.0)
+        return _visual_angle(observations, distance)
+
+    def wanted_steering(self, seen: np.ndarray, before: np.ndarray) -> np.ndarray:
+        """(n,) rad: the soft-saturating aim with its rate's damping (class docstring), without noise."""
+        angle = self.aim_angle(seen)
+        rate = (angle - self.aim_angle(before)) / DT_S
+        return self.max_rad * np.tanh(angle / self.theta0_rad) + self.damping_s * rate
+
+    def _decide(
+        self, seen: np.ndarray, before: np.ndarray, command: np.ndarray, memory: np.ndarray, noise: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        wanted = self.wanted_steering(seen, before) + self.steer_noise_rad * noise[:, 0]
+        accel = (
+            self.omega_rad_s**2 * (wanted - command[:, 0]) - 2.0 * self.zeta * self.omega_rad_s * memory[:, 0]
+        )
+        memory[:, 0] += accel * DT_S
+        command[:, 0] += memory[:, 0] * DT_S
+        speed = seen[:, OBS_V_ETA]
+        curvature, distance = curvature_ahead(preview_points(seen))
+        window = (distance >= self.lift_window_s[0] * speed[:, None]) & (
+            distance <= self.lift_window_s[1] * speed[:, None]
+        )
+        sharpest = np.where(window, np.abs(curvature), 0.0).max(axis=1)
+        accel_mps2 = (
+            self.speed_gain_per_s * (self.speed.target(seen) - speed) - self.lift_share * speed**2 * sharpest
+        )
+        force = DEFAULT_VEHICLE.mass_kg * accel_mps2 + DEFAULT_VEHICLE.resistance_n(speed)
+        command[:, 1] = force + self.force_noise_n * noise[:, 1]
+        return command, memory
+
+
 TEST_DRIVERS: dict[str, type[DelayedDriver]] = {
     "two_point": TwoPointDriver,
     "intermittent": IntermittentDriver,
     "banded": BandedDriver,
+    "preview": PreviewDriver,
+    "spring_hands": SpringHandsDriver,
 }
-"""The test drivers by name (default parameters: delays 10, 7 and 8 steps)."""
+"""The test drivers by name (default parameters: delays 10, 7, 8, 11 and 14 steps)."""
 
 
 def make_test_driver(name: str, seed: int = 0, **params: Any) -> DelayedDriver:

@@ -20,7 +20,15 @@ from agents.imitation.estimation import FALLBACK_DELAY_STEPS, estimate_deadband,
 from agents.scripted import PRESETS
 from agents.test_drivers import TEST_DRIVERS, make_test_driver
 from agents.tuning_drivers import TUNING_DRIVERS, make_tuning_driver
-from hcs_gym.layout import OBS_SIZE, STEER_LIMIT_RAD
+from hcs_gym.layout import (
+    N_PREVIEW,
+    OBS_SIZE,
+    OBS_V_ETA,
+    PREVIEW_SPACING_M,
+    PREVIEW_X_SLICE,
+    PREVIEW_Y_SLICE,
+    STEER_LIMIT_RAD,
+)
 from hcs_gym.recording import DriverInfo, record
 
 
@@ -98,8 +106,10 @@ def test_a_delayed_answer_to_pulses_is_found() -> None:
     assert estimate.steps == delay and estimate.method == "perturbation response"
 
 
-@pytest.mark.xfail(strict=True, reason="measured once: 2 x 600 m perturbed runs give 14 +/- 4.5 for 10")
 def test_a_test_driver_delay_is_recovered(tmp_path: Path) -> None:
+    """The two-point driver (true delay 10) on two perturbed 600 m runs reads 11 +/- 0.5. With its
+    first, relay-like gains (full lock half the time) it read 14 +/- 4.5 and this test was an expected
+    failure."""
     driver = make_test_driver("two_point", seed=1)
     runs = record(
         driver,
@@ -204,3 +214,40 @@ def test_the_banded_driver_steers_in_notches_and_pedals_in_levels() -> None:
     np.testing.assert_allclose(notches, np.round(notches), atol=1e-4)  # float32 actions
     assert set(np.round(force, 1)) <= set(driver.PEDAL_LEVELS_N)
     assert len(set(np.round(notches))) > 2 and len(set(np.round(force, 1))) > 1  # it does steer and pedal
+
+
+def test_the_preview_driver_wants_the_arc_it_is_on() -> None:
+    """On the median of an arc of curvature kappa, moving straight along it, the least-squares
+    preview curvature is kappa (y = (1 - cos(kappa s)) / kappa ~ kappa s^2 / 2 to 0.2 % here) and
+    the wanted angle is the steady-state one, kappa (L + K v^2)."""
+    driver = make_test_driver("preview")
+    speed_mps, curvature = 20.0, 0.005
+    arc_m = PREVIEW_SPACING_M * np.arange(1, N_PREVIEW + 1)
+    observation = np.zeros(OBS_SIZE)
+    observation[OBS_V_ETA] = speed_mps
+    observation[PREVIEW_X_SLICE] = np.sin(curvature * arc_m) / curvature
+    observation[PREVIEW_Y_SLICE] = (1.0 - np.cos(curvature * arc_m)) / curvature
+    wanted = driver.wanted_steering(observation[None, :])[0]
+    steady = curvature * (driver.wheelbase_m + driver.understeer_s2pm * speed_mps**2)
+    assert wanted == pytest.approx(steady, rel=0.01)
+    straight = observation.copy()
+    straight[PREVIEW_X_SLICE], straight[PREVIEW_Y_SLICE] = arc_m, 0.0
+    assert driver.wanted_steering(straight[None, :])[0] == 0.0
+
+
+def test_the_spring_hands_settle_on_the_wanted_angle_with_an_overshoot() -> None:
+    """Held on one view, the second-order hands settle at max tanh(theta / theta0) and overshoot it
+    about as a damped spring does: exp(-zeta pi / sqrt(1 - zeta^2)), 9.5 % for zeta 0.6."""
+    driver = make_test_driver("spring_hands", steer_noise_rad=0.0, force_noise_n=0.0)
+    arc_m = PREVIEW_SPACING_M * np.arange(1, N_PREVIEW + 1)
+    view = np.zeros((1, OBS_SIZE))
+    view[0, OBS_V_ETA] = 20.0
+    view[0, PREVIEW_X_SLICE], view[0, PREVIEW_Y_SLICE] = arc_m, 0.05 * arc_m  # a straight at 0.05 rad
+    command, memory, angles = np.zeros((1, 2)), np.zeros((1, 4)), []
+    for _ in range(1000):
+        command, memory = driver._decide(view, view, command, memory, np.zeros((1, 2)))
+        angles.append(command[0, 0])
+    wanted = driver.max_rad * np.tanh(driver.aim_angle(view)[0] / driver.theta0_rad)
+    assert angles[-1] == pytest.approx(wanted, rel=1e-6)
+    expected = np.exp(-driver.zeta * np.pi / np.sqrt(1.0 - driver.zeta**2))
+    assert max(angles) / wanted - 1.0 == pytest.approx(expected, abs=0.03)
