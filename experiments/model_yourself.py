@@ -6,8 +6,9 @@ HCS model is made by the recipe a person gets from ``hcs-gym model-me``: the con
 deadband read off the driver's demonstrations (:func:`agents.model_me.training.estimated_settings`, with
 the state history that covers an uncertain delay), checked in closed loop against delay windows on the
 roads of the driver's clean ``train`` runs unless read to the step, with ``--check-delay`` (model-me's
-option; :func:`agents.model_me.training.choose_settings`, as Ray tasks), then
-:func:`agents.model_me.training.personal_agent` (n_c = 2, n_r = 15, tau = 1, at most 10 hidden units) -
+option; :func:`agents.model_me.training.choose_settings`), the command history n_c = 2 or 0 checked
+the same way (:func:`agents.model_me.training.choose_command_history`; the checks run as Ray tasks),
+then :func:`agents.model_me.training.personal_agent` (n_r = 15, tau = 1, at most 10 hidden units) -
 no setting chosen per driver. The demonstrations are recorded as the presets' shipped ones are
 (``recordings/make_recordings.py``: ``train`` 3 clean 2 km runs on roads 100-102, motor-noise seed 1;
 ``perturbed`` 1 run from rest on road 103 with the recipe's pulses; ``test`` 3 clean runs on roads
@@ -42,7 +43,13 @@ from agents.compare.scoring import comparison_roads
 from agents.drivers import driver_label, make_driver
 from agents.imitation.demonstrations import steer_deadband
 from agents.imitation.hcs import HCSAgent
-from agents.model_me.training import HISTORY, choose_settings, estimated_settings, personal_agent
+from agents.model_me.training import (
+    HISTORY,
+    choose_command_history,
+    choose_settings,
+    estimated_settings,
+    personal_agent,
+)
 from agents.scripted import PRESETS
 from hcs_gym.distributed import map_tasks, ray_session
 from hcs_gym.recording import DriverInfo, load, record_unless_complete
@@ -111,37 +118,40 @@ def main() -> int:
     models: dict[str, list[Any]] = {}
     closed: dict[tuple[str, str], list[tuple[float, float]]] = {}
     notes, driver_speed, chosen = [], {}, {}
-    with ExitStack() as session:  # a Ray session only for the delay check
-        if args.check_delay:
-            session.enter_context(ray_session())
+    with ExitStack() as session:  # a Ray session for the closed-loop checks
+        session.enter_context(ray_session())
         for name in specs:
             demonstrations = load(paths[name]["train"]) + load(paths[name]["perturbed"])
+            clean = load(paths[name]["train"])
             settings = estimated_settings(demonstrations)
             if args.check_delay:
-                settings, _ = choose_settings(
-                    demonstrations, load(paths[name]["train"]), settings, args.hidden, map_tasks
-                )
+                settings, _ = choose_settings(demonstrations, clean, settings, args.hidden, map_tasks)
                 print(f"{name}: {'; '.join(settings.notes[-2:])}", flush=True)
+            settings, _ = choose_command_history(demonstrations, clean, settings, args.hidden, map_tasks)
+            print(f"{name}: {settings.notes[-1]}", flush=True)
             delay, deadband = settings.delay_steps, settings.deadband_rad
-            chosen[name] = f"{delay}, {settings.state_history}"
+            chosen[name] = f"{delay}, {settings.state_history}, {settings.command_history}"
             _, driver_speed[name], _ = closed_loop(make_driver(specs[name], DRIVER_NOISE_SEED), roads)
             recipes = ["estimated"] + (["known"] if name in PRESETS else [])
-            same = name in PRESETS and (delay, settings.state_history, deadband) == (
+            read = (delay, settings.state_history, settings.command_history, deadband)
+            same = name in PRESETS and read == (
                 PRESETS[name].delay_steps,
+                HISTORY,
                 HISTORY,
                 steer_deadband(demonstrations),
             )
             known = f", known delay {PRESETS[name].delay_steps}" if name in PRESETS else ""
             notes.append(
                 f"{name}: {settings.notes[0]}{known}; model delay {delay}, n_s {settings.state_history}, "
-                f"deadband {deadband:.4f} rad"
+                f"n_c {settings.command_history}, deadband {deadband:.4f} rad"
                 + (" (the known settings: one fit serves both recipes)" if same else "")
-                + (f"; {settings.notes[-1]}" if args.check_delay else "")
+                + (f"; {settings.notes[-2]}" if args.check_delay else "")
+                + f"; {settings.notes[-1]}"
             )
             for seed in args.train_seeds:
                 fitted: dict[str, HCSAgent] = {}
                 fitted["estimated"] = personal_agent(
-                    delay, deadband, seed, args.hidden, settings.state_history
+                    delay, deadband, seed, args.hidden, settings.state_history, settings.command_history
                 ).fit(demonstrations)
                 if "known" in recipes:
                     overrides = {} if args.hidden is None else {"max_hidden_units": args.hidden}
@@ -177,7 +187,7 @@ def main() -> int:
         speed_ratio = float(np.nanmean([s for _, s in figures])) / driver_speed[name]
         per_seed = ", ".join(f"{r:.2f}" for r in ratios)
         ratio = f"{np.mean(ratios):.2f} ({per_seed})"
-        used = chosen[name] if recipe == "estimated" else f"{PRESETS[name].delay_steps}, {HISTORY}"
+        used = chosen[name] if recipe == "estimated" else f"{PRESETS[name].delay_steps}, {HISTORY}, {HISTORY}"
         rows.append([name, recipe, used, f"{completion:.0%}", f"{speed_ratio:.3f}", ratio, f"{ceiling:.3f}"])
         if recipe == "known":
             estimated = float(
@@ -208,7 +218,7 @@ def main() -> int:
     columns = [
         "driver",
         "recipe",
-        "delay, n_s",
+        "delay, n_s, n_c",
         "completion",
         "speed / driver's",
         "sigma / ceiling (per seed)",

@@ -12,6 +12,7 @@ import pytest
 
 from agents.cli import main
 from agents.imitation.estimation import DelayEstimate
+from agents.model_me import training as training_module
 from agents.model_me.split import (
     EARLY_OFF_ROAD_S,
     MIN_RUN_M,
@@ -26,7 +27,9 @@ from agents.model_me.training import (
     FALLBACK_SPAN_STEPS,
     HISTORY,
     Candidate,
+    PersonalSettings,
     candidate_windows,
+    choose_command_history,
     covering_history,
     personal_agent,
     pick_candidate,
@@ -134,7 +137,7 @@ def test_a_synthetic_person_gets_a_model_of_their_driving(
     assert (out / "sam.npz").is_file()
     text = (report / "report.md").read_text()
     assert "your held-out runs (ceiling)" in text and "sam's HCS model" in text and "stan" in text
-    assert "control delay" in text and "checked in closed loop" in text
+    assert "control delay" in text and "checked in closed loop" in text and "command history checked" in text
 
 
 def _episode(index: int, seconds: float, metres: float, end: str = "road_end", perturbed: bool = False):
@@ -237,8 +240,9 @@ def test_an_uncertain_delay_is_covered_by_the_state_history() -> None:
 
 def test_the_closed_loop_check_replaces_a_reading_only_by_a_clear_margin() -> None:
     windows = candidate_windows((8, HISTORY))
-    assert windows[0] == (8, HISTORY) and len(windows) == 1 + len(CANDIDATE_DELAYS_STEPS)
-    assert all(w == (d, CANDIDATE_HISTORY) for w, d in zip(windows[1:], CANDIDATE_DELAYS_STEPS, strict=True))
+    assert windows[0] == (8, HISTORY, HISTORY) and len(windows) == 1 + len(CANDIDATE_DELAYS_STEPS)
+    expected = [(d, CANDIDATE_HISTORY, HISTORY) for d in CANDIDATE_DELAYS_STEPS]
+    assert windows[1:] == expected
     assert len(candidate_windows((10, CANDIDATE_HISTORY))) == len(CANDIDATE_DELAYS_STEPS)  # no twin
 
     def candidates(*values: float) -> list[Candidate]:
@@ -251,3 +255,34 @@ def test_the_closed_loop_check_replaces_a_reading_only_by_a_clear_margin() -> No
     assert pick_candidate(clear, delay_read=True) is clear[2]
     tied = candidates(0.3, 0.3, 0.3)
     assert pick_candidate(tied, delay_read=False) is tied[0]
+
+
+def test_the_command_history_is_dropped_only_by_a_clear_margin(monkeypatch: pytest.MonkeyPatch) -> None:
+    """n_c = 0 replaces the recipe's 2 only when its closed-loop value is better by more than the
+    margin; both are checked at the settings' delay and n_s, and the note gives both figures."""
+    settings = estimated_settings_of(delay=7, state_history=4)
+    evaluated: list[tuple[int, int, int]] = []
+
+    def scores(values: dict[int, float]) -> None:
+        def check(*args: object) -> list[Candidate]:
+            windows = list(args[2])  # type: ignore[call-overload]
+            evaluated.extend(windows)
+            return [Candidate(d, s, values[c], values[c], 1.0, c) for d, s, c in windows]
+
+        monkeypatch.setattr(training_module, "checked_candidates", check)
+
+    scores({HISTORY: 0.5, 0: 0.5 + CHOICE_MARGIN / 2})
+    kept, candidates = choose_command_history([], [object()], settings)
+    assert kept.command_history == HISTORY and "kept n_c 2" in kept.notes[-1]
+    assert evaluated == [(7, 4, HISTORY), (7, 4, 0)] and len(candidates) == 2
+    scores({HISTORY: 0.5, 0: 0.5 + 2 * CHOICE_MARGIN})
+    dropped, _ = choose_command_history([], [object()], settings)
+    assert dropped.command_history == 0 and "chosen n_c 0" in dropped.notes[-1]
+    assert (dropped.delay_steps, dropped.state_history) == (7, 4)
+    agent = personal_agent(7, 0.0, hidden=2, state_history=4, command_history=0)
+    assert agent.representation.n_c == 0
+
+
+def estimated_settings_of(delay: int, state_history: int) -> PersonalSettings:
+    """Settings as :func:`estimated_settings` would give them, without recordings."""
+    return PersonalSettings(delay, state_history, 0.0, ["control delay read"], 1.5)

@@ -15,6 +15,7 @@ from agents.scripted import preset
 from hcs_gym.evaluation.table import Table
 from hcs_gym.recording import DriverInfo, load, record
 from hcs_gym.recording.shipped import shipped_recordings_dir
+from hcs_gym.road import resolve_road
 from hcs_gym.similarity_study import (
     AGGREGATE_FEATURES,
     Classification,
@@ -24,6 +25,7 @@ from hcs_gym.similarity_study import (
     classify_by_aggregates,
     closest_pair,
     drives_like,
+    drives_on_new_roads,
     held_out_label,
     load_driver_runs,
     model_label,
@@ -126,6 +128,22 @@ def test_rollout_of_the_recorded_driver_reproduces_its_recording(held_out):
             original.end_reason,
             original.dt_s,
         )
+
+
+def test_new_roads_keep_the_runs_conditions(held_out):
+    """Drive k lies on random road seed + k, with the start speed, env and road length of run k mod n."""
+    like = drives_like(held_out["nora"][:2])
+    new = drives_on_new_roads(like, 3, 8000)
+    assert [d.reset_options["road"]["seed"] for d in new] == [8000, 8001, 8002]
+    for k, drive in enumerate(new):
+        source = like[k % 2]
+        assert drive.env_kwargs == source.env_kwargs
+        assert {**drive.reset_options, "road": None} == {**source.reset_options, "road": None}
+        assert resolve_road(drive.reset_options["road"]).length_m == pytest.approx(
+            resolve_road(source.reset_options["road"]).length_m
+        )
+    with pytest.raises(ValueError, match="at least one drive and one road"):
+        drives_on_new_roads([], 3, 8000)
 
 
 def test_models_enter_the_matrix_as_policies(references, held_out):

@@ -1,5 +1,5 @@
 """Training a person's HCS model: their control delay and steering deadband read off their runs, then
-the presets' recipe with those settings.
+the presets' recipe with those settings, its command history checked in closed loop.
 
 :func:`estimated_settings` is the one place that reads a driver's settings off recordings (delay in
 steps, the state history that covers it, deadband in rad, and notes on how they were read);
@@ -21,11 +21,18 @@ checked in closed loop (:func:`choose_settings`; a delay read to the step is kep
 estimate's (delay, n_s) and the windows of
 :data:`CANDIDATE_DELAYS_STEPS` (each delay d with n_s = :data:`CANDIDATE_HISTORY`, together covering
 0 .. 25 steps back, 0.5 s) are each trained with the input selection's search settings (at most 5
-hidden units) and driven on the roads of the driver's clean runs; the value is the selection's
-penalised objective (sigma against those runs minus the share of roads not completed,
-:func:`agents.selection.evaluation.penalised`). The estimate stands unless a window beats it by more
-than :data:`CHOICE_MARGIN` - a margin only for a real reading; the fallback has none. Chosen on the
+hidden units) and driven on :data:`CHECK_ROADS` new roads under the conditions of the driver's clean
+runs (their start speeds, env and road lengths; never the roads trained on); the value is the
+selection's penalised objective (sigma against the clean runs minus the share of roads not
+completed, :func:`agents.selection.evaluation.penalised`). The estimate stands unless a window beats
+it by more than :data:`CHOICE_MARGIN` - a margin only for a real reading; the fallback has none. Chosen on the
 presets and the tuning drivers (docs, "Model yourself").
+
+The command history n_c = 2 can be a shortcut: for a driver whose commands change smoothly, the
+best open-loop fit is "repeat the last command" (causal confusion, de Haan et al. 2019), and in
+closed loop such a model brakes to a standstill or lets its steering run away. So every model is
+checked (:func:`choose_command_history`): n_c = 2 and n_c = 0 at the settings chosen above, trained
+and driven the same way; n_c = 0 replaces 2 only if better by more than :data:`CHOICE_MARGIN`.
 """
 
 from __future__ import annotations
@@ -62,6 +69,13 @@ CANDIDATE_DELAYS_STEPS = (0, 5, 10, 15, 20)
 """Delays of the windows :func:`choose_settings` checks beside the estimate (0 .. 0.4 s)."""
 CANDIDATE_HISTORY = 6
 """n_s of each window: delay d covers d .. d + 5 steps back, so the windows tile 0 .. 25 steps."""
+COMMAND_HISTORY_CHOICES = (HISTORY, 0)
+"""n_c values :func:`choose_command_history` checks: the recipe's first, then none."""
+CHECK_ROADS = 5
+"""How many new roads a checked model drives (a road not completed costs 0.2 of the value)."""
+CHECK_ROAD_SEED = 8000
+"""The checks' random roads start here: apart from the recordings' (100 .. 302, a person's 300 on),
+the unseen roads (5000 on), the skill optimisation's training (6000 on) and selection roads (7000 on)."""
 CHOICE_MARGIN = 0.1
 """How much better (in the penalised objective) a window must be to replace a real delay reading:
 about two training seeds' spread of sigma, under a third of one road of three not completed."""
@@ -84,6 +98,8 @@ class PersonalSettings(NamedTuple):
     delay_uncertainty_steps: float = 0.5
     """The reading's standard uncertainty, steps; NaN when the estimator fell back (no clear answer
     to the perturbations)."""
+    command_history: int = HISTORY
+    """n_c, the command samples (:func:`choose_command_history`)."""
 
     @property
     def delay_read(self) -> bool:
@@ -132,27 +148,74 @@ def estimated_settings(episodes: Sequence[Any]) -> PersonalSettings:
 
 
 class Candidate(NamedTuple):
-    """One (delay, n_s) that :func:`choose_settings` checked, and what its model did."""
+    """One (delay, n_s, n_c) that :func:`choose_settings` or :func:`choose_command_history` checked,
+    and what its model did."""
 
     delay_steps: int
     state_history: int
     value: float
     sigma: float
     completion: float
+    command_history: int = HISTORY
+
+    def describe(self) -> str:
+        """'delay D n_s S n_c C: value (sigma, completion)'."""
+        return (
+            f"delay {self.delay_steps} n_s {self.state_history} n_c {self.command_history}: "
+            f"{self.value:.3f} (sigma {self.sigma:.3f}, completion {self.completion:.0%})"
+        )
 
 
-def candidate_windows(estimated: tuple[int, int]) -> list[tuple[int, int]]:
-    """(delay, n_s) to check: the ``estimated`` pair first, then the windows not equal to it."""
+Window = tuple[int, int, int]
+"""(delay steps, n_s, n_c) of a representation to check."""
+
+
+def candidate_windows(estimated: tuple[int, int]) -> list[Window]:
+    """(delay, n_s, n_c) to check: the ``estimated`` (delay, n_s) first, then the windows not equal
+    to it, all with n_c = :data:`HISTORY`."""
     windows = [(delay, CANDIDATE_HISTORY) for delay in CANDIDATE_DELAYS_STEPS]
-    return [estimated, *[w for w in windows if w != estimated]]
+    return [(*window, HISTORY) for window in [estimated, *[w for w in windows if w != estimated]]]
 
 
-def _evaluate_window(problem: Any, window: tuple[int, int]) -> Any:
+def _evaluate_window(problem: Any, window: Window) -> Any:
     from agents.selection.evaluation import evaluate_point
 
-    delay, history = window
-    point = {"n_s": history, "n_c": HISTORY, "tau": TAU, "delay": delay, "pedal_output": "continuous"}
+    delay, state_history, command_history = window
+    point = {
+        "n_s": state_history,
+        "n_c": command_history,
+        "tau": TAU,
+        "delay": delay,
+        "pedal_output": "continuous",
+    }
     return evaluate_point(problem, point)
+
+
+def checked_candidates(
+    training: Sequence[Any],
+    clean_runs: Sequence[Any],
+    windows: Sequence[Window],
+    hidden: int | None,
+    map_values: MapValues | None,
+) -> list[Candidate]:
+    """Each window trained on ``training`` with the input selection's search settings (at most 5
+    hidden units, or ``hidden``), driven on :data:`CHECK_ROADS` new roads under the conditions of
+    ``clean_runs`` and scored against those runs by the selection's penalised objective;
+    ``map_values`` runs them (default: one after another)."""
+    from agents.selection.evaluation import SearchSettings, make_problem, penalised
+
+    if not clean_runs:
+        raise ValueError("the closed-loop check needs at least one clean run (without perturbation)")
+    search = SearchSettings(piece_m=None)
+    if hidden is not None:
+        search = replace(search, hidden_units=min(hidden, search.hidden_units))
+    problem = make_problem(list(training), list(clean_runs), search, (CHECK_ROADS, CHECK_ROAD_SEED))
+    evaluate = partial(_evaluate_window, problem)
+    results = (map_values or (lambda fn, items: [fn(item) for item in items]))(evaluate, list(windows))
+    return [
+        Candidate(delay, state_history, penalised(result), result.sigma, result.completion, command_history)
+        for (delay, state_history, command_history), result in zip(windows, results, strict=True)
+    ]
 
 
 def choose_settings(
@@ -163,36 +226,19 @@ def choose_settings(
     map_values: MapValues | None = None,
 ) -> tuple[PersonalSettings, list[Candidate]]:
     """``settings`` (from :func:`estimated_settings`) checked in closed loop against the windows
-    (module docstring): models trained on ``training`` are driven on the roads of ``clean_runs``
+    (module docstring): models trained on ``training`` are driven on new roads like ``clean_runs``
     (recorded episodes without perturbation) and scored against them.
     ``hidden`` caps the hidden units (at most the search's 5); ``map_values`` runs the evaluations
     (default: one after another in this process). Returns the settings to train with - ``settings``
     or a window, with a note - and every candidate's figures (none when the delay was read to the
     step: such a reading is kept unchecked)."""
-    from agents.selection.evaluation import SearchSettings, make_problem, penalised
-
     if settings.delay_exact:
         note = "the delay was read to the step: not checked in closed loop"
         return settings._replace(notes=[*settings.notes, note]), []
-    if not clean_runs:
-        raise ValueError("choosing the delay needs at least one clean run (without perturbation)")
-    search = SearchSettings(piece_m=None)
-    if hidden is not None:
-        search = replace(search, hidden_units=min(hidden, search.hidden_units))
-    problem = make_problem(list(training), list(clean_runs), search)
     windows = candidate_windows((settings.delay_steps, settings.state_history))
-    evaluate = partial(_evaluate_window, problem)
-    results = (map_values or (lambda fn, items: [fn(item) for item in items]))(evaluate, windows)
-    candidates = [
-        Candidate(delay, history, penalised(result), result.sigma, result.completion)
-        for (delay, history), result in zip(windows, results, strict=True)
-    ]
-    figures = "; ".join(
-        f"delay {c.delay_steps} n_s {c.state_history}: {c.value:.3f} (sigma {c.sigma:.3f}, "
-        f"completion {c.completion:.0%})"
-        for c in candidates
-    )
-    notes = [*settings.notes, f"checked in closed loop on {len(clean_runs)} road(s): {figures}"]
+    candidates = checked_candidates(training, clean_runs, windows, hidden, map_values)
+    figures = "; ".join(candidate.describe() for candidate in candidates)
+    notes = [*settings.notes, f"checked in closed loop on {CHECK_ROADS} new roads: {figures}"]
     chosen = pick_candidate(candidates, settings.delay_read)
     if chosen is candidates[0]:
         notes.append(f"kept the estimate (no window better by more than {margin_of(settings.delay_read)})")
@@ -204,6 +250,31 @@ def choose_settings(
     picked = settings._replace(
         delay_steps=chosen.delay_steps, state_history=chosen.state_history, notes=notes
     )
+    return picked, candidates
+
+
+def choose_command_history(
+    training: Sequence[Any],
+    clean_runs: Sequence[Any],
+    settings: PersonalSettings,
+    hidden: int | None = None,
+    map_values: MapValues | None = None,
+) -> tuple[PersonalSettings, list[Candidate]]:
+    """n_c of :data:`COMMAND_HISTORY_CHOICES` checked in closed loop at ``settings``' delay and n_s
+    (module docstring; trained, driven and scored as :func:`checked_candidates`): n_c = 0 replaces
+    the recipe's n_c = 2 only if better by more than :data:`CHOICE_MARGIN`. Returns the settings
+    with the chosen n_c and a note, and both candidates."""
+    windows = [(settings.delay_steps, settings.state_history, n_c) for n_c in COMMAND_HISTORY_CHOICES]
+    candidates = checked_candidates(training, clean_runs, windows, hidden, map_values)
+    chosen = pick_candidate(candidates, delay_read=True)
+    figures = "; ".join(candidate.describe() for candidate in candidates)
+    verdict = (
+        f"kept n_c {chosen.command_history}"
+        if chosen is candidates[0]
+        else f"chosen n_c {chosen.command_history} ({chosen.value - candidates[0].value:+.3f})"
+    )
+    note = f"command history checked in closed loop on {CHECK_ROADS} new roads: {figures}; {verdict}"
+    picked = settings._replace(command_history=chosen.command_history, notes=[*settings.notes, note])
     return picked, candidates
 
 
@@ -220,9 +291,13 @@ def pick_candidate(candidates: Sequence[Candidate], delay_read: bool) -> Candida
     return best if best.value > candidates[0].value + margin_of(delay_read) else candidates[0]
 
 
-def personal_representation(delay_steps: int, state_history: int = HISTORY) -> InputRepresentation:
-    """The recipe's input representation with the driver's delay and n_s (module docstring)."""
-    return InputRepresentation(n_s=state_history, n_c=HISTORY, n_r=ROAD_POINTS, tau=TAU, delay=delay_steps)
+def personal_representation(
+    delay_steps: int, state_history: int = HISTORY, command_history: int = HISTORY
+) -> InputRepresentation:
+    """The recipe's input representation with the driver's delay, n_s and n_c (module docstring)."""
+    return InputRepresentation(
+        n_s=state_history, n_c=command_history, n_r=ROAD_POINTS, tau=TAU, delay=delay_steps
+    )
 
 
 def personal_agent(
@@ -231,6 +306,7 @@ def personal_agent(
     random_state: int = 0,
     hidden: int | None = None,
     state_history: int = HISTORY,
+    command_history: int = HISTORY,
     **overrides: Any,
 ) -> HCSAgent:
     """An unfitted HCS model by the recipe with these settings; ``hidden`` caps the hidden units
@@ -241,7 +317,7 @@ def personal_agent(
 
         hidden = HIDDEN_UNITS
     return HCSAgent(
-        personal_representation(delay_steps, state_history),
+        personal_representation(delay_steps, state_history, command_history),
         max_hidden_units=hidden,
         steer_deadband_rad=deadband_rad,
         random_state=random_state,
@@ -258,19 +334,26 @@ def train_personal_model(
     choose: bool = False,
 ) -> tuple[HCSAgent, list[str]]:
     """The person's model fitted on ``training`` with ``validation`` for its stopping rules, the
-    settings estimated on both (:func:`estimated_settings`) and, with ``choose``, checked in closed
-    loop on the roads of their clean runs (:func:`choose_settings`); and the notes."""
+    settings estimated on both (:func:`estimated_settings`), with ``choose`` the delay checked in
+    closed loop on new roads like their clean runs (:func:`choose_settings`), then the command history
+    (:func:`choose_command_history`; unchecked without a clean run); and the notes."""
     runs = [*training, *validation]
     settings = estimated_settings(runs)
+    clean = [episode for episode in runs if not is_perturbed(episode)]
     if choose:
-        clean = [episode for episode in runs if not is_perturbed(episode)]
         settings, _ = choose_settings(training, clean, settings, hidden)
+    if clean:
+        settings, _ = choose_command_history(training, clean, settings, hidden)
+    else:
+        note = "no clean run: the command history is not checked"
+        settings = settings._replace(notes=[*settings.notes, note])
     agent = personal_agent(
         settings.delay_steps,
         settings.deadband_rad,
         random_state,
         hidden,
         settings.state_history,
+        settings.command_history,
         verbose=progress,
     )
     agent.fit(list(training), validation=list(validation))

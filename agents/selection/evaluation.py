@@ -31,7 +31,7 @@ from agents.imitation.hcs import HCSAgent
 from agents.selection.space import PEDAL, representation_of
 from agents.spsa import Point
 from hcs_gym.similarity import StochasticSimilarity
-from hcs_gym.similarity_study import Drive, Run, drives_like, roll_out, study_similarity
+from hcs_gym.similarity_study import Drive, Run, drives_like, drives_on_new_roads, roll_out, study_similarity
 from hcs_gym.similarity_study.table3 import scorable
 
 COMPLETION_PENALTY = 1.0
@@ -142,18 +142,24 @@ class Problem:
     settings: SearchSettings
 
 
-def make_problem(training: Sequence[Any], validation: Sequence[Any], settings: SearchSettings) -> Problem:
+def make_problem(
+    training: Sequence[Any],
+    validation: Sequence[Any],
+    settings: SearchSettings,
+    new_roads: tuple[int, int] | None = None,
+) -> Problem:
     """The problem of a driver from its training and validation episodes (recorded episodes with
-    states; the measure is fitted here, once)."""
+    states; the measure is fitted here, once). The models drive the validation runs' roads, or with
+    ``new_roads = (n, seed)`` n new random roads from ``seed`` under the runs' conditions
+    (:func:`hcs_gym.similarity_study.drives_on_new_roads`)."""
     if not training or not validation:
         raise ValueError(
             f"the selection needs training and validation runs, got {len(training)} and {len(validation)}"
         )
     runs = [Run.from_episode(episode) for episode in validation]
     measure = study_similarity().fit(runs)
-    return Problem(
-        list(training), pieces(drives_like(runs), settings.piece_m), measure, runs[0].driver, settings
-    )
+    drives = drives_like(runs) if new_roads is None else drives_on_new_roads(drives_like(runs), *new_roads)
+    return Problem(list(training), pieces(drives, settings.piece_m), measure, runs[0].driver, settings)
 
 
 def train_model(point: Point, training: Sequence[Any], settings: SearchSettings) -> HCSAgent:

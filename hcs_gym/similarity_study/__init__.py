@@ -32,6 +32,7 @@ from hcs_gym.similarity_study.report import classification_markdown, format_stud
 from hcs_gym.similarity_study.rollouts import (
     Drive,
     drives_like,
+    drives_on_new_roads,
     model_drives,
     model_rollouts,
     random_drives,
@@ -68,6 +69,7 @@ __all__ = [
     "closest_pair",
     "default_bayes_classifiers",
     "drives_like",
+    "drives_on_new_roads",
     "fidelity_table",
     "format_study",
     "group_by_driver",

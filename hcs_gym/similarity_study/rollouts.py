@@ -44,6 +44,24 @@ def drives_like(runs: Sequence[Run]) -> list[Drive]:
     ]
 
 
+def drives_on_new_roads(drives: Sequence[Drive], n_roads: int, road_seed: int) -> list[Drive]:
+    """``n_roads`` drives on the seeded random roads ``road_seed ..``, drive k with the start speed,
+    env and road length of ``drives[k % len(drives)]`` (a model judged away from the roads it was
+    trained on, under the same conditions)."""
+    from hcs_gym.recording.recorder import random_road_options
+    from hcs_gym.road import resolve_road
+
+    if not drives or n_roads < 1:
+        raise ValueError(f"need at least one drive and one road, got {len(drives)} and {n_roads}")
+    new = []
+    for k in range(n_roads):
+        like = drives[k % len(drives)]
+        length_m = resolve_road(like.reset_options["road"]).length_m
+        options = {**like.reset_options, **random_road_options(road_seed + k, length_m)}
+        new.append(Drive(options, None, like.env_kwargs))
+    return new
+
+
 def random_drives(
     n_roads: int, road_seed: int, road_length_m: float = 2000.0, env_kwargs: Mapping[str, Any] | None = None
 ) -> list[Drive]:
