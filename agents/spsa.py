@@ -144,6 +144,12 @@ class SPSAResult:
     def n_failed(self) -> int:
         return sum(e.value is None for e in self.history)
 
+    def iterate_value(self, iteration: int) -> float | None:
+        """The value of iteration ``iteration``'s iterate (its start point; None when it was not
+        evaluated or failed)."""
+        values = [e.value for e in self.history if e.iteration == iteration and e.side == 0]
+        return values[-1] if values else None
+
 
 Objective = Callable[[list[Point]], Sequence[float | None]]
 """Evaluates a batch of points; one value (higher is better) or None (failed) per point, in order."""

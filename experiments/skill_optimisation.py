@@ -94,8 +94,8 @@ def main() -> int:
     progress: list[str] = []
 
     def on_iteration(k: int, result: Any) -> None:
-        if k % 10 == 9:
-            progress.append(f"iteration {k + 1}: best training J {-result.best_value:.1f}")
+        if k % 10 == 9 and result.iterate_value(k) is not None:
+            progress.append(f"iteration {k + 1}: the iterate's y {result.iterate_value(k):.1f} on its roads")
             print(progress[-1], flush=True)
 
     spsa_start = time.perf_counter()

@@ -36,6 +36,7 @@ BASE: dict[str, Any] = {
     "perturbation": 0.2,
     "first_step": 0.3,
     "iterations": 40,
+    "fresh_roads": False,
 }
 """The settings before this tuning (the run of ``experiments/skill_optimisation.py`` recorded then);
 each run of :data:`GRID` changes one of them."""
@@ -47,6 +48,8 @@ GRID: dict[str, dict[str, Any]] = {
     "c = 0.4": {"perturbation": 0.4},
     "first step 0.6": {"first_step": 0.6},
     "60 iterations": {"iterations": 60},
+    "fresh roads": {"fresh_roads": True},
+    "fresh roads, 120 iterations": {"fresh_roads": True, "iterations": 120},
 }
 """The runs, in the order they are run (the likeliest to help first, as the gain overfits the training
 roads): name -> the settings that differ from :data:`BASE`."""
@@ -65,13 +68,19 @@ def judged(rows: list[dict[str, Any]], index: Any) -> dict[str, Any]:
     return {"J": index(rows), "completion": completion(rows), "speed_mps": completed_speed(rows)}
 
 
+def training_roads_label(row: dict[str, Any]) -> str:
+    """'20 x 1 km', with ', fresh each iteration' for a run on fresh roads."""
+    fresh = ", fresh each iteration" if row["fresh_roads"] else ""
+    return f"{row['roads']} x {row['road_length_m'] / 1000:g} km{fresh}"
+
+
 def report(results: dict[str, dict[str, Any]], reference: dict[str, Any], header: str) -> None:
     """Print the table of the runs so far (after each run: a stopped tuning keeps its table) and the
     choice by the rule of the module docstring."""
     candidates = [name for name, row in results.items() if row["eligible"] and math.isfinite(row["J"])]
     chosen = min(candidates, key=lambda name: results[name]["J"]) if candidates else None
     table = [
-        [name, r["scope"], f"{r['roads']} x {r['road_length_m'] / 1000:g} km", f"{r['perturbation']:g}",
+        [name, r["scope"], training_roads_label(r), f"{r['perturbation']:g}",
          f"{r['first_step']:g}", r["iterations"], f"{r['before']:.1f} -> {r['after']:.1f}", f"{r['J']:.1f}",
          f"{1 - r['J'] / reference['J']:.1%}", f"{r['completion']:.0%}",
          f"{r['speed_mps'] / reference['speed_mps']:.3f}", "yes" if r["eligible"] else "no",
@@ -119,9 +128,10 @@ def main() -> int:
             perturbation=setting["perturbation"],
             first_step=setting["first_step"],
             scope=setting["scope"],
+            fresh_roads=setting["fresh_roads"],
             on_iteration=lambda k, run, name=name: (
-                print(f"{name}: iteration {k + 1}, best training J {-run.best_value:.1f}", flush=True)
-                if k % 10 == 9 and run.best_value is not None
+                print(f"{name}: iteration {k + 1}, the iterate's y {run.iterate_value(k):.1f}", flush=True)
+                if k % 10 == 9 and run.iterate_value(k) is not None
                 else None
             ),
         )

@@ -15,10 +15,13 @@ from agents.commands import optimize as optimize_command
 from agents.imitation.hcs import HCSAgent
 from agents.scripted import preset
 from agents.skill import gate
+from agents.skill import optimise as optimise_module
 from agents.skill.index import SKILL_INDICES, Penalties, SkillIndex, skill_index
 from agents.skill.optimise import (
+    DEFAULT_FRESH_ROADS,
     DEFAULT_ITERATIONS,
     DEFAULT_SCOPE,
+    FRESH_ROAD_SEED,
     N_TRAINING_ROADS,
     SCOPES,
     TRAINING_ROAD_LENGTH_M,
@@ -105,6 +108,8 @@ def test_spsa_can_evaluate_every_iterate_beside_its_pairs() -> None:
     assert sizes == [5] * 5
     iterates = [e for e in run.history if e.side == 0]
     assert [e.iteration for e in iterates] == list(range(5))
+    assert [run.iterate_value(k) for k in range(5)] == [-((e.point["x"] - 3.0) ** 2) for e in iterates]
+    assert run.iterate_value(5) is None
     assert run.best_value == max(e.value for e in run.history)
 
 
@@ -154,12 +159,43 @@ def test_a_nan_evaluation_counts_as_failed_and_the_run_goes_on(model: HCSAgent) 
 def test_a_small_seeded_run_improves_j_on_its_training_roads_deterministically(model: HCSAgent) -> None:
     def run() -> tuple[float, float]:
         energy = skill_index("energy")
-        result = optimise_skill(model, energy, iterations=3, q=1, seed=1, roads=SHORT_ROADS[:1])
+        result = optimise_skill(
+            model, energy, iterations=3, q=1, seed=1, roads=SHORT_ROADS[:1], fresh_roads=False
+        )
         return result.before.J, result.after.J
 
     before, after = run()
     assert after < before
     assert run() == (before, after)
+
+
+def test_fresh_roads_give_each_iteration_its_own_roads_and_judge_against_the_original_there(
+    model: HCSAgent, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Iteration k drives roads FRESH_ROAD_SEED + k x count (apart from the fixed training roads),
+    the original first; y scales J by |J_0| / |J_0,k|, so the original's own y there is -J_0; the
+    result is judged against the original on the fixed roads and records the option."""
+    driven: list[list[int]] = []
+    original_drive = optimise_module.drive_models
+
+    def recording_drive(models, episodes, *args, **kwargs):
+        driven.append([int(e.road_spec["source"]["seed"]) for e in episodes])
+        return original_drive(models, episodes, *args, **kwargs)
+
+    monkeypatch.setattr(optimise_module, "drive_models", recording_drive)
+    energy = skill_index("energy")
+    result = optimise_skill(model, energy, iterations=2, q=1, seed=1, roads=SHORT_ROADS[:1], fresh_roads=True)
+    fixed = [SHORT_ROADS[0]["seed"]]
+    assert driven[0] == fixed  # the original on the training roads
+    for k in range(2):  # per iteration: the original, then the 3 points, on the same fresh road
+        assert driven[1 + 2 * k] == driven[2 + 2 * k] == [FRESH_ROAD_SEED + k] != fixed
+    assert driven[-1] == fixed  # the final iterate, judged where the original was
+    objective = SkillObjective(model, energy, episodes_on(SHORT_ROADS[:1]))
+    objective.reference_J, objective.reference_speed_mps = 1000.0, 10.0
+    here = objective.measure([model])[0]
+    alone = objective.measure([model], reference=(here.J, here.speed_mps))[0]
+    assert alone.objective == pytest.approx(-1000.0)
+    assert result.model.training_["optimisation"]["fresh_roads"] is True
 
 
 @pytest.fixture
@@ -254,6 +290,7 @@ def test_the_names_offered_are_the_libraries_names() -> None:
         TRAINING_ROAD_LENGTH_M,
     )
     assert (defaults.scope, defaults.iterations) == (DEFAULT_SCOPE, DEFAULT_ITERATIONS)
+    assert (not defaults.fixed_roads) is DEFAULT_FRESH_ROADS
 
 
 @pytest.mark.xdist_group("ray")

@@ -39,7 +39,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--out", type=Path, required=True, metavar="MODEL2", help="optimised model file to write"
     )
     parser.add_argument(
-        "--iterations", type=int_in(1, MAX_ITERATIONS), default=40, metavar="N", help="SPSA iterations"
+        "--iterations", type=int_in(1, MAX_ITERATIONS), default=120, metavar="N", help="SPSA iterations"
+    )
+    parser.add_argument(
+        "--fixed-roads",
+        action="store_true",
+        help="drive the same training roads in every iteration (default: fresh roads per iteration)",
     )
     parser.add_argument(
         "--scope",
@@ -85,7 +90,8 @@ def _optimise(args: argparse.Namespace, agent: Any, index: Any) -> tuple[Any, li
 
         def on_iteration(k: int, result: Any) -> None:
             bar.update(1)
-            bar.set_postfix(best_J=f"{-result.best_value:.4g}" if result.best_value is not None else "-")
+            value = result.iterate_value(k)
+            bar.set_postfix(y=f"{value:.4g}" if value is not None else "-")
 
         result = optimise_skill(
             agent,
@@ -94,6 +100,7 @@ def _optimise(args: argparse.Namespace, agent: Any, index: Any) -> tuple[Any, li
             seed=args.seed,
             scope=args.scope,
             roads=training_roads(args.training_roads, args.training_road_seed, args.training_road_length),
+            fresh_roads=not args.fixed_roads,
             use_ray=use_ray,
             origin=origin,
             on_iteration=on_iteration,

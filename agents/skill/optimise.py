@@ -27,6 +27,14 @@ Training roads: :data:`N_TRAINING_ROADS` random roads of :data:`TRAINING_ROAD_LE
 on which the result is judged. The returned model is the better, on the training roads, of the best
 evaluated point and the final iterate; the original's weights when neither beats them. Its
 training summary gets an ``optimisation`` entry recording where it came from.
+
+With ``fresh_roads`` every iteration drives its own set of as many roads (random roads
+:data:`FRESH_ROAD_SEED` + k x count for iteration k), so SPSA follows the gradient of J over the
+road distribution instead of fitting one set of roads; the original is driven on each set too, and
+y is measured against it there: ``y = -(J x |J_0| / |J_0,k| + |J_0| x SPEED_PENALTY x
+max(0, speed_ratio - v(theta) / v_0,k))`` (with one set, J_0,k = J_0 and this is the y above).
+Points of different iterations are then not comparable, so the returned model is the final iterate
+if it beats the original on the fixed training roads, else the original.
 """
 
 from __future__ import annotations
@@ -34,6 +42,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -45,6 +54,7 @@ from agents.skill.rollouts import EpisodeSpec, drive_models, episodes_on
 from agents.skill.weights import RELATIVE_STEP, weight_names, weight_steps, weight_vector, with_weights
 from agents.spsa import SPSA, Parameter, SPSAResult
 from hcs_gym.checks import check_positive_int
+from hcs_gym.road import resolve_road
 
 TRAINING_ROAD_SEED = 6000
 N_TRAINING_ROADS = 20
@@ -64,10 +74,16 @@ FIRST_STEP = 0.3
 SCOPES = ("all", "output")
 """Which weights theta holds: all of them, or the output weights only (the linear read-out)."""
 DEFAULT_SCOPE = "output"
-DEFAULT_ITERATIONS = 40
-"""SPSA iterations by default."""
+DEFAULT_ITERATIONS = 120
+"""SPSA iterations by default (chosen with fresh roads on the selection roads: docs, "Skill optimisation")."""
+DEFAULT_FRESH_ROADS = True
+"""Whether each iteration drives its own roads by default (module docstring; chosen as the iterations)."""
 DEFAULT_Q = 2
 """Gradient estimates per iteration (2 q = 4 perturbed models driven together)."""
+FRESH_ROAD_SEED = 10_000
+"""With ``fresh_roads``, iteration k drives random roads from ``FRESH_ROAD_SEED + k x count``: apart
+from every other road set of the project (recordings 100-302 and 300 on, unseen 5000 on, training
+6000 on, selection 7000 on, the model-yourself checks 8000 on)."""
 
 
 def training_roads(
@@ -75,6 +91,12 @@ def training_roads(
 ) -> list[dict[str, Any]]:
     """The training roads (module docstring)."""
     return random_roads(seed, check_positive_int(count, "training roads"), length_m)
+
+
+def _fresh_episodes(roads: Sequence[Mapping[str, Any]], call: int) -> list[EpisodeSpec]:
+    """Call ``call``'s fresh roads: as many as ``roads``, of their first one's length (module docstring)."""
+    length_m = float(resolve_road(roads[0]).length_m)
+    return episodes_on(random_roads(FRESH_ROAD_SEED + call * len(roads), len(roads), length_m))
 
 
 def mean_speed(rows: Sequence[Mapping[str, Any]]) -> float:
@@ -106,7 +128,10 @@ class SkillObjective:
     use_ray: bool = False
     env_kwargs: Mapping[str, Any] | None = None
     scope: str = DEFAULT_SCOPE
+    fresh_episodes: Callable[[int], Sequence[EpisodeSpec]] | None = None
+    """With fresh roads: call k's episodes (module docstring); None: always ``episodes``."""
     measures: list[Measure] = field(default_factory=list)
+    calls: int = 0
 
     def __post_init__(self) -> None:
         if self.scope not in SCOPES:
@@ -122,23 +147,41 @@ class SkillObjective:
         theta[self.searched] = [point[name] for name in self.names]
         return theta
 
-    def measure(self, models: Sequence[HCSAgent]) -> list[Measure]:
-        """Drive ``models`` on the training roads; one :class:`Measure` each (kept in ``measures``)."""
+    def measure(
+        self,
+        models: Sequence[HCSAgent],
+        episodes: Sequence[EpisodeSpec] | None = None,
+        reference: tuple[float, float] | None = None,
+    ) -> list[Measure]:
+        """Drive ``models`` on ``episodes`` (default: the training roads); one :class:`Measure` each
+        (kept in ``measures``), y against ``reference`` = (J_0,k, v_0,k) there (default J_0, v_0)."""
+        reference_J, reference_speed = reference or (self.reference_J, self.reference_speed_mps)
+        scale = abs(self.reference_J) / abs(reference_J) if reference is not None else 1.0
         measures = []
-        for rows in drive_models(models, self.episodes, self.env_kwargs, use_ray=self.use_ray):
+        rows_of = drive_models(
+            models, self.episodes if episodes is None else episodes, self.env_kwargs, use_ray=self.use_ray
+        )
+        for rows in rows_of:
             if rows is None:
                 measures.append(Measure(math.nan, math.nan, math.nan, None))
                 continue
             J, speed = self.index(rows), mean_speed(rows)
-            shortfall = max(0.0, self.speed_ratio - speed / self.reference_speed_mps)
-            y = -(J + abs(self.reference_J) * SPEED_PENALTY * shortfall)
+            shortfall = max(0.0, self.speed_ratio - speed / reference_speed)
+            y = -(J * scale + abs(self.reference_J) * SPEED_PENALTY * shortfall)
             measures.append(Measure(J, speed, completion(rows), y if math.isfinite(y) else None))
         self.measures += measures
         return measures
 
     def __call__(self, points: Sequence[Mapping[str, float]]) -> list[float | None]:
         models = [with_weights(self.agent, self.theta(p)) for p in points]
-        return [m.objective for m in self.measure(models)]
+        if self.fresh_episodes is None:
+            return [m.objective for m in self.measure(models)]
+        episodes = self.fresh_episodes(self.calls)
+        self.calls += 1
+        original = self.measure([self.agent], episodes)[0]
+        if not (math.isfinite(original.J) and original.J != 0.0 and original.speed_mps > 0.0):
+            return [None] * len(models)  # the roads cannot be judged: the iteration makes no step
+        return [m.objective for m in self.measure(models, episodes, (original.J, original.speed_mps))]
 
 
 @dataclass
@@ -167,16 +210,21 @@ def optimise_skill(
     scope: str = DEFAULT_SCOPE,
     speed_ratio: float = SPEED_RATIO + SPEED_MARGIN,
     use_ray: bool = False,
+    fresh_roads: bool = DEFAULT_FRESH_ROADS,
     origin: Mapping[str, Any] | None = None,
     on_iteration: Callable[[int, SPSAResult], None] | None = None,
 ) -> OptimisationResult:
     """Optimise ``agent``'s weights for ``index`` (module docstring); ``agent`` is not changed.
 
-    ``roads``: the training roads (default :func:`training_roads`); ``origin``: fields added to the
+    ``roads``: the training roads (default :func:`training_roads`); ``fresh_roads``: each iteration on
+    its own as many roads of the same length (module docstring); ``origin``: fields added to the
     result's ``training_["optimisation"]`` (the CLI puts the source file and its SHA-256 there).
     ValueError when the original model's J cannot be measured on the training roads."""
-    episodes = episodes_on(training_roads() if roads is None else list(roads))
+    road_list = training_roads() if roads is None else list(roads)
+    episodes = episodes_on(road_list)
     objective = SkillObjective(agent, index, episodes, speed_ratio=speed_ratio, use_ray=use_ray, scope=scope)
+    if fresh_roads:
+        objective.fresh_episodes = partial(_fresh_episodes, road_list)
     before = objective.measure([agent])[0]
     if not (math.isfinite(before.J) and before.speed_mps > 0):
         raise ValueError(
@@ -202,7 +250,7 @@ def optimise_skill(
     start = dict(zip(objective.names, theta0[objective.searched], strict=True))
     run = spsa.maximise(objective, parameters, start, on_iteration)
     candidates = [(before, agent)]
-    if run.best is not None:
+    if run.best is not None and not fresh_roads:
         best = next(m for m in objective.measures if m.objective == run.best_value)
         candidates.append((best, with_weights(agent, objective.theta(run.best))))
     final = with_weights(agent, objective.theta(run.final))
@@ -221,6 +269,7 @@ def optimise_skill(
         "relative_step": float(relative_step),
         "scope": scope,
         "perturbation_steps": float(perturbation),
+        "fresh_roads": bool(fresh_roads),
         "speed_ratio": float(speed_ratio),
         "training_roads": [dict(e.road_spec.get("source") or {}) for e in episodes],
         "J_before": before.J,
