@@ -124,6 +124,13 @@ class DelayedDriver:
         }
         """The driver's true parameters (recorded in a dataset's metadata)."""
 
+    @staticmethod
+    def check_positive(**values: float) -> None:
+        """ValueError naming the first of ``values`` that is not finite and > 0."""
+        for name, value in values.items():
+            if not (np.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+
     def initial_state(self, observations: np.ndarray) -> DelayedDriverState:
         obs = np.asarray(observations, dtype=np.float32)
         n = len(obs)
@@ -341,8 +348,7 @@ class BandedDriver(DelayedDriver):
         seed: int = 0,
     ) -> None:
         super().__init__(delay_steps, steer_noise_rad, force_noise_n, seed)
-        if not (np.isfinite(notch_rad) and notch_rad > 0.0):
-            raise ValueError(f"notch_rad must be finite and > 0, got {notch_rad!r}")
+        self.check_positive(notch_rad=notch_rad)
         self.gain, self.span_s = float(gain), (float(span_s[0]), float(span_s[1]))
         self.notch_rad, self.switch_notches = float(notch_rad), float(switch_notches)
         self.speed, self.band_mps = speed, float(band_mps)
@@ -408,9 +414,7 @@ class PreviewDriver(DelayedDriver):
         seed: int = 0,
     ) -> None:
         super().__init__(delay_steps, steer_noise_rad, force_noise_n, seed)
-        for name, value in (("hand_rate_radps", hand_rate_radps), ("pedal_lag_s", pedal_lag_s)):
-            if not (np.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+        self.check_positive(hand_rate_radps=hand_rate_radps, pedal_lag_s=pedal_lag_s)
         self.preview_times_s = np.asarray(preview_times_s, dtype=np.float64)
         self.gain, self.speed = float(gain), speed
         self.hand_step_rad = float(hand_rate_radps) * DT_S
@@ -488,13 +492,7 @@ class SpringHandsDriver(DelayedDriver):
         seed: int = 0,
     ) -> None:
         super().__init__(delay_steps, steer_noise_rad, force_noise_n, seed)
-        for name, value in (
-            ("theta0_rad", theta0_rad),
-            ("hands_hz", hands_hz),
-            ("hands_damping", hands_damping),
-        ):
-            if not (np.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+        self.check_positive(theta0_rad=theta0_rad, hands_hz=hands_hz, hands_damping=hands_damping)
         self.aim_time_s, self.max_rad, self.theta0_rad = float(aim_time_s), float(max_rad), float(theta0_rad)
         self.damping_s = float(damping_s)
         self.omega_rad_s = 2.0 * np.pi * float(hands_hz)

@@ -52,8 +52,7 @@ class LaggedPursuitDriver(DelayedDriver):
         seed: int = 0,
     ) -> None:
         super().__init__(delay_steps, steer_noise_rad, force_noise_n, seed)
-        if not (np.isfinite(lag_s) and lag_s > 0.0):
-            raise ValueError(f"lag_s must be finite and > 0, got {lag_s!r}")
+        self.check_positive(lag_s=lag_s)
         self.aim = LaneKeepingDriver(cruise_speed_mps=cruise_speed_mps, lookahead_time_s=lookahead_time_s)
         self.share = 1.0 - float(np.exp(-DT_S / lag_s))
         self.params.update(lookahead_time_s=lookahead_time_s, lag_s=lag_s, cruise_speed_mps=cruise_speed_mps)
