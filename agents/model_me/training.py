@@ -32,7 +32,9 @@ The command history n_c = 2 can be a shortcut: for a driver whose commands chang
 best open-loop fit is "repeat the last command" (causal confusion, de Haan et al. 2019), and in
 closed loop such a model brakes to a standstill or lets its steering run away. So every model is
 checked (:func:`choose_command_history`): n_c = 2 and n_c = 0 at the settings chosen above, trained
-and driven the same way; n_c = 0 replaces 2 only if better by more than :data:`CHOICE_MARGIN`.
+and driven the same way; n_c = 0 replaces 2 only if better by more than :data:`CHOICE_MARGIN`. The
+choices and the margin (the delay check's) were set before any run; the check first drove the roads
+trained on, then new roads - the docs ("Model yourself") tell what each showed, and on which drivers.
 """
 
 from __future__ import annotations
