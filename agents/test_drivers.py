@@ -31,6 +31,11 @@ the representation's delay is ``delay_steps``), motor noise and parameters, and 
   share of its rate, and the wheel follows it as a damped spring (natural frequency, damping
   ratio), so it overshoots a little; its pedal lifts off ahead of bends (a share of the lateral
   acceleration the bend ahead will ask) on top of a proportional speed law.
+* :class:`SatisficingDriver` - a time-to-line-crossing (TLC) driver (after Godthelp, 1986, and
+  Boer's satisficing steering): it holds the wheel while the car would take longer than a threshold
+  to drift out of a comfort band around the median, and only then steers toward the far point's
+  angle plus the bend's feed-forward, at a limited rate; its pedal cruises toward a speed target and
+  lifts off while the time to the band's edge is short.
 
 Noise is a pure function of ``seed``, the episode's first observation and the step (the presets'
 hashed normals), so a driver reproduces an episode exactly.
@@ -59,6 +64,7 @@ from hcs_gym.layout import (
     FORCE_MIN_N,
     OBS_V_ETA,
     OBS_V_XI,
+    OBS_YAW_RATE,
     STEER_LIMIT_RAD,
 )
 
@@ -537,14 +543,103 @@ class SpringHandsDriver(DelayedDriver):
         return command, memory
 
 
+class SatisficingDriver(DelayedDriver):
+    """Time-to-line-crossing steering and a lift-off pedal (module docstring) on o_{k - delay}.
+
+    The time to line crossing TLC (:meth:`time_to_line_crossing`): how soon the car, kept on its
+    present arc, would be more than ``band_m`` from the median. While TLC >= ``tlc_s`` the wheel holds;
+    below, it moves toward ``far_gain * theta_far + kappa (L + K v^2)`` (theta_far the visual angle of
+    the median ``far_time_s v`` ahead, kappa the mean curvature 0.5 .. 1.5 s ahead) by at most
+    ``hand_rate_radps``, plus motor noise ``steer_noise_rad``. Pedal: the resistance plus
+    ``mass * speed_gain_per_s (target - v)`` (:class:`SpeedLoop`'s target), and 0 N of drive while
+    TLC < ``tlc_s`` (braking is kept), plus noise ``force_noise_n``. Its gains were set only so that
+    it drives its own roads (five 2 km roads from seed 6000, none at the steering limit), before any
+    model was trained on it.
+    """
+
+    TLC_TIMES_S = np.arange(0.5, 3.01, 0.1)
+    """The look-ahead times of the crossing check, s (from 0.5 s: nearer, the first preview point is
+    the median's nearest known point)."""
+
+    def __init__(
+        self,
+        delay_steps: int = 9,
+        band_m: float = 0.4,
+        tlc_s: float = 1.5,
+        far_time_s: float = 1.2,
+        far_gain: float = 0.25,
+        hand_rate_radps: float = 0.3,
+        speed_gain_per_s: float = 0.5,
+        speed: SpeedLoop = SpeedLoop(preferred_speed_mps=23.0, lat_accel_mps2=3.0),
+        steer_noise_rad: float = 0.001,
+        force_noise_n: float = 50.0,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(delay_steps, steer_noise_rad, force_noise_n, seed)
+        self.check_positive(
+            band_m=band_m, tlc_s=tlc_s, far_time_s=far_time_s, hand_rate_radps=hand_rate_radps
+        )
+        self.band_m, self.tlc_s, self.far_time_s = float(band_m), float(tlc_s), float(far_time_s)
+        self.far_gain, self.hand_step_rad = float(far_gain), float(hand_rate_radps) * DT_S
+        self.speed_gain_per_s, self.speed = float(speed_gain_per_s), speed
+        self.preview = PreviewDriver()  # its wheelbase and understeer gradient
+        self.params.update(band_m=band_m, tlc_s=tlc_s, far_time_s=far_time_s, far_gain=far_gain)
+        self.params.update(
+            hand_rate_radps=hand_rate_radps, speed_gain_per_s=speed_gain_per_s, speed=vars(speed)
+        )
+
+    def time_to_line_crossing(self, observations: np.ndarray) -> np.ndarray:
+        """(n,) s: the first of the times :data:`TLC_TIMES_S` at which the car, kept on its present
+        arc (lateral ``v_y t + v r t^2 / 2``, r the yaw rate), would lie more than ``band_m`` from the
+        median point ``v t`` ahead; infinite if none."""
+        points = preview_points(observations)
+        speed = np.maximum(observations[:, OBS_V_ETA], 0.0)
+        tlc = np.full(len(observations), np.inf)
+        for time_s in self.TLC_TIMES_S[::-1]:
+            median = point_ahead(points, speed * time_s)[:, 1]
+            car = observations[:, OBS_V_XI] * time_s + 0.5 * speed * observations[:, OBS_YAW_RATE] * time_s**2
+            tlc = np.where(np.abs(car - median) > self.band_m, time_s, tlc)
+        return tlc
+
+    def wanted_steering(self, observations: np.ndarray) -> np.ndarray:
+        """(n,) rad: the far point's angle times ``far_gain`` plus the bend's feed-forward."""
+        speed = np.maximum(observations[:, OBS_V_ETA], 0.0)
+        far = _visual_angle(observations, np.clip(self.far_time_s * speed, 10.0, 100.0))
+        curvature, distance = curvature_ahead(preview_points(observations))
+        window = (distance >= 0.5 * speed[:, None]) & (distance <= 1.5 * speed[:, None])
+        bend = np.where(
+            window.any(axis=1),
+            np.sum(curvature * window, axis=1) / np.maximum(window.sum(axis=1), 1),
+            curvature[:, 0],
+        )
+        steady = bend * (self.preview.wheelbase_m + self.preview.understeer_s2pm * speed**2)
+        return self.far_gain * far + steady
+
+    def _decide(
+        self, seen: np.ndarray, before: np.ndarray, command: np.ndarray, memory: np.ndarray, noise: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        urgent = self.time_to_line_crossing(seen) < self.tlc_s
+        wanted = self.wanted_steering(seen) + self.steer_noise_rad * noise[:, 0]
+        step = np.clip(wanted - command[:, 0], -self.hand_step_rad, self.hand_step_rad)
+        command[urgent, 0] += step[urgent]
+        speed = seen[:, OBS_V_ETA]
+        drive = DEFAULT_VEHICLE.mass_kg * self.speed_gain_per_s * (self.speed.target(seen) - speed)
+        drive = np.where(urgent, np.minimum(drive, 0.0), drive)
+        command[:, 1] = (
+            DEFAULT_VEHICLE.resistance_n(speed) * ~urgent + drive + self.force_noise_n * noise[:, 1]
+        )
+        return command, memory
+
+
 TEST_DRIVERS: dict[str, type[DelayedDriver]] = {
     "two_point": TwoPointDriver,
     "intermittent": IntermittentDriver,
     "banded": BandedDriver,
     "preview": PreviewDriver,
     "spring_hands": SpringHandsDriver,
+    "satisficing": SatisficingDriver,
 }
-"""The test drivers by name (default parameters: delays 10, 7, 8, 11 and 14 steps)."""
+"""The test drivers by name (default parameters: delays 10, 7, 8, 11, 14 and 9 steps)."""
 
 
 def make_test_driver(name: str, seed: int = 0, **params: Any) -> DelayedDriver:

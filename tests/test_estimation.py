@@ -24,6 +24,7 @@ from hcs_gym.layout import (
     N_PREVIEW,
     OBS_SIZE,
     OBS_V_ETA,
+    OBS_V_XI,
     PREVIEW_SPACING_M,
     PREVIEW_X_SLICE,
     PREVIEW_Y_SLICE,
@@ -251,3 +252,17 @@ def test_the_spring_hands_settle_on_the_wanted_angle_with_an_overshoot() -> None
     assert angles[-1] == pytest.approx(wanted, rel=1e-6)
     expected = np.exp(-driver.zeta * np.pi / np.sqrt(1.0 - driver.zeta**2))
     assert max(angles) / wanted - 1.0 == pytest.approx(expected, abs=0.03)
+
+
+def test_the_satisficing_driver_times_its_drift_out_of_the_band() -> None:
+    """On a straight, on the median: no drift, no crossing; drifting sideways at v_y the band's edge
+    is reached after band / v_y (to the 0.1 s grid of the check)."""
+    driver = make_test_driver("satisficing")
+    arc_m = PREVIEW_SPACING_M * np.arange(1, N_PREVIEW + 1)
+    straight = np.zeros((1, OBS_SIZE))
+    straight[0, OBS_V_ETA] = 20.0
+    straight[0, PREVIEW_X_SLICE] = arc_m
+    assert driver.time_to_line_crossing(straight)[0] == np.inf
+    drifting = straight.copy()
+    drifting[0, OBS_V_XI] = 0.4
+    assert driver.time_to_line_crossing(drifting)[0] == pytest.approx(driver.band_m / 0.4, abs=0.11)
