@@ -20,13 +20,14 @@ An uncertain reading can also be wrong, and the fallback is only a guess, so tho
 checked in closed loop (:func:`choose_settings`; a delay read to the step is kept unchecked): the
 estimate's (delay, n_s) and the windows of
 :data:`CANDIDATE_DELAYS_STEPS` (each delay d with n_s = :data:`CANDIDATE_HISTORY`, together covering
-0 .. 25 steps back, 0.5 s) are each trained with the input selection's search settings (at most 5
-hidden units) and driven on :data:`CHECK_ROADS` new roads under the conditions of the driver's clean
-runs (their start speeds, env and road lengths; never the roads trained on); the value is the
-selection's penalised objective (sigma against the clean runs minus the share of roads not
-completed, :func:`agents.selection.evaluation.penalised`). The estimate stands unless a window beats
-it by more than :data:`CHOICE_MARGIN` - a margin only for a real reading; the fallback has none. Chosen on the
-presets and the tuning drivers (docs, "Model yourself").
+0 .. 25 steps back, 0.5 s) are each trained with the final model's size (at most 10 hidden units)
+and the input selection's other search settings, and driven on :data:`CHECK_ROADS` new roads under
+the conditions of the driver's clean runs (their start speeds, env and road lengths; never the roads
+trained on); the value is the selection's penalised objective (sigma against the clean runs minus
+the share of roads not completed, :func:`agents.selection.evaluation.penalised`). The estimate
+stands unless a window beats it by more than :data:`CHOICE_MARGIN` - a margin only for a real
+reading; the fallback has none. Chosen on the presets and the tuning drivers (docs, "Model
+yourself").
 
 The command history n_c = 2 can be a shortcut: for a driver whose commands change smoothly, the
 best open-loop fit is "repeat the last command" (causal confusion, de Haan et al. 2019), and in
@@ -34,7 +35,8 @@ closed loop such a model brakes to a standstill or lets its steering run away. S
 checked (:func:`choose_command_history`): n_c = 2 and n_c = 0 at the settings chosen above, trained
 and driven the same way; n_c = 0 replaces 2 only if better by more than :data:`CHOICE_MARGIN`. The
 choices and the margin (the delay check's) were set before any run; the check first drove the roads
-trained on, then new roads - the docs ("Model yourself") tell what each showed, and on which drivers.
+trained on, then new roads, and its models had 5 hidden units (the search's), then the final
+model's size - the docs ("Model yourself") tell what each showed, and on which drivers.
 """
 
 from __future__ import annotations
@@ -42,7 +44,6 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import replace
 from functools import partial
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -200,17 +201,20 @@ def checked_candidates(
     hidden: int | None,
     map_values: MapValues | None,
 ) -> list[Candidate]:
-    """Each window trained on ``training`` with the input selection's search settings (at most 5
-    hidden units, or ``hidden``), driven on :data:`CHECK_ROADS` new roads under the conditions of
-    ``clean_runs`` and scored against those runs by the selection's penalised objective;
-    ``map_values`` runs them (default: one after another)."""
+    """Each window trained on ``training`` as the final model will be - at most the recipe's hidden
+    units (:data:`agents.compare.recipes.HIDDEN_UNITS`, or ``hidden``), the input selection's other
+    search settings - driven on :data:`CHECK_ROADS` new roads under the conditions of ``clean_runs``
+    and scored against those runs by the selection's penalised objective; ``map_values`` runs them
+    (default: one after another)."""
     from agents.selection.evaluation import SearchSettings, make_problem, penalised
 
     if not clean_runs:
         raise ValueError("the closed-loop check needs at least one clean run (without perturbation)")
-    search = SearchSettings(piece_m=None)
-    if hidden is not None:
-        search = replace(search, hidden_units=min(hidden, search.hidden_units))
+    if hidden is None:
+        from agents.compare.recipes import HIDDEN_UNITS  # imports the comparison's RL baselines too
+
+        hidden = HIDDEN_UNITS
+    search = SearchSettings(piece_m=None, hidden_units=hidden)
     problem = make_problem(list(training), list(clean_runs), search, (CHECK_ROADS, CHECK_ROAD_SEED))
     evaluate = partial(_evaluate_window, problem)
     results = (map_values or (lambda fn, items: [fn(item) for item in items]))(evaluate, list(windows))
@@ -230,7 +234,7 @@ def choose_settings(
     """``settings`` (from :func:`estimated_settings`) checked in closed loop against the windows
     (module docstring): models trained on ``training`` are driven on new roads like ``clean_runs``
     (recorded episodes without perturbation) and scored against them.
-    ``hidden`` caps the hidden units (at most the search's 5); ``map_values`` runs the evaluations
+    ``hidden`` caps the hidden units (default: the recipe's); ``map_values`` runs the evaluations
     (default: one after another in this process). Returns the settings to train with - ``settings``
     or a window, with a note - and every candidate's figures (none when the delay was read to the
     step: such a reading is kept unchecked)."""
