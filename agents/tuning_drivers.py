@@ -5,7 +5,7 @@ The delay and deadband estimators (:mod:`agents.imitation.estimation`) and the m
 drivers; the test drivers of :mod:`agents.test_drivers` stay held out. Their control laws differ from
 both: no yaw-rate feedback (the presets') and no visual-angle or Stanley law (the test drivers').
 Each has a known pure delay ``delay_steps`` (the command of step k is decided from o_{k - delay}),
-the test drivers' machinery (:class:`agents.test_drivers.DelayedDriver`: history, hashed motor
+the test drivers' machinery (:class:`agents.delayed_driver.DelayedDriver`: history, hashed motor
 noise, SB3 ``predict``, batches drive like single cars).
 
 * :class:`LaggedPursuitDriver` - pure pursuit toward an aim point ``lookahead_time_s`` ahead, the
@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from agents.delayed_driver import DelayedDriver, SpeedLoop
 from agents.scripted import LaneKeepingDriver, point_ahead, preview_points
-from agents.test_drivers import DelayedDriver, SpeedLoop
 from hcs_gym.layout import DT_S, OBS_V_ETA, OBS_V_XI, OBS_YAW_RATE
 
 MIN_PREVIEW_M = 8.0
@@ -73,7 +73,7 @@ class SampledPredictorDriver(DelayedDriver):
     :data:`MIN_PREVIEW_M`) ahead from there, and adds ``gain`` times it (plus noise
     ``steer_noise_rad``) to the wheel; the next decision comes ``hold_steps`` plus a uniform integer
     in [-jitter, jitter] steps later. Pedal: ``gas_n`` below the
-    :class:`~agents.test_drivers.SpeedLoop` target by more than ``speed_band_mps``, ``brake_n``
+    :class:`~agents.delayed_driver.SpeedLoop` target by more than ``speed_band_mps``, ``brake_n``
     above it by more, else coasting (0 N), renewed at decisions.
     memory[:, 0] steps to the next decision, [:, 1] 1 once the clock has started, [:, 2] pedal mode.
     """
