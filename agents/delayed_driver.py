@@ -145,3 +145,18 @@ def visual_angle(observations: np.ndarray, distance_m: np.ndarray) -> np.ndarray
     """(n,) rad: the angle, from the car's heading, of the median point ``distance_m`` ahead."""
     point = point_ahead(preview_points(observations), distance_m)
     return np.arctan2(point[:, 1], point[:, 0])
+
+
+def steady_steering_rad(curvature_per_m: np.ndarray, speed_mps: np.ndarray) -> np.ndarray:
+    """(n,) rad: the wheel angle that holds ``curvature_per_m`` at ``speed_mps`` in the linear
+    single-track model, ``kappa (L + K v^2)`` (L, K of :data:`hcs_gym.dynamics.DEFAULT_VEHICLE`)."""
+    vehicle = DEFAULT_VEHICLE
+    return curvature_per_m * (vehicle.wheelbase_m + vehicle.understeer_gradient_s2pm * speed_mps**2)
+
+
+def curvature_window(observations: np.ndarray, start_s: float, end_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The preview's curvature (n, 13), 1/m (:func:`agents.scripted.curvature_ahead`) and the mask
+    of its places between ``start_s v`` and ``end_s v`` ahead (v the speed, at least 0)."""
+    curvature, distance_m = curvature_ahead(preview_points(observations))
+    speed = np.maximum(observations[:, OBS_V_ETA], 0.0)[:, None]
+    return curvature, (distance_m >= start_s * speed) & (distance_m <= end_s * speed)

@@ -48,9 +48,14 @@ from typing import Any
 
 import numpy as np
 
-from agents.delayed_driver import DelayedDriver, SpeedLoop, visual_angle
+from agents.delayed_driver import (
+    DelayedDriver,
+    SpeedLoop,
+    curvature_window,
+    steady_steering_rad,
+    visual_angle,
+)
 from agents.scripted import (
-    curvature_ahead,
     point_ahead,
     preview_points,
 )
@@ -304,16 +309,6 @@ class PreviewDriver(DelayedDriver):
         self.hand_step_rad = float(hand_rate_radps) * DT_S
         self.accel_gain_per_s = float(accel_gain_per_s)
         self.pedal_share = 1.0 - float(np.exp(-DT_S / pedal_lag_s))
-        vehicle = DEFAULT_VEHICLE
-        self.wheelbase_m = vehicle.cg_to_front_m + vehicle.cg_to_rear_m
-        self.understeer_s2pm = (
-            vehicle.mass_kg
-            / self.wheelbase_m
-            * (
-                vehicle.cg_to_rear_m / vehicle.cornering_stiffness_front_npr
-                - vehicle.cg_to_front_m / vehicle.cornering_stiffness_rear_npr
-            )
-        )
         self.params.update(preview_times_s=list(preview_times_s), gain=gain, hand_rate_radps=hand_rate_radps)
         self.params.update(accel_gain_per_s=accel_gain_per_s, pedal_lag_s=pedal_lag_s, speed=vars(speed))
 
@@ -329,8 +324,7 @@ class PreviewDriver(DelayedDriver):
             reach = 0.5 * distance**2
             numerator += (lateral - observations[:, OBS_V_XI] * time_s) * reach
             denominator += reach**2
-        curvature = numerator / denominator
-        return self.gain * curvature * (self.wheelbase_m + self.understeer_s2pm * speed**2)
+        return self.gain * steady_steering_rad(numerator / denominator, speed)
 
     def _decide(
         self, seen: np.ndarray, before: np.ndarray, command: np.ndarray, memory: np.ndarray, noise: np.ndarray
@@ -408,10 +402,7 @@ class SpringHandsDriver(DelayedDriver):
         memory[:, 0] += accel * DT_S
         command[:, 0] += memory[:, 0] * DT_S
         speed = seen[:, OBS_V_ETA]
-        curvature, distance = curvature_ahead(preview_points(seen))
-        window = (distance >= self.lift_window_s[0] * speed[:, None]) & (
-            distance <= self.lift_window_s[1] * speed[:, None]
-        )
+        curvature, window = curvature_window(seen, *self.lift_window_s)
         sharpest = np.where(window, np.abs(curvature), 0.0).max(axis=1)
         accel_mps2 = (
             self.speed_gain_per_s * (self.speed.target(seen) - speed) - self.lift_share * speed**2 * sharpest
@@ -460,7 +451,6 @@ class SatisficingDriver(DelayedDriver):
         self.band_m, self.tlc_s, self.far_time_s = float(band_m), float(tlc_s), float(far_time_s)
         self.far_gain, self.hand_step_rad = float(far_gain), float(hand_rate_radps) * DT_S
         self.speed_gain_per_s, self.speed = float(speed_gain_per_s), speed
-        self.preview = PreviewDriver()  # its wheelbase and understeer gradient
         self.params.update(band_m=band_m, tlc_s=tlc_s, far_time_s=far_time_s, far_gain=far_gain)
         self.params.update(
             hand_rate_radps=hand_rate_radps, speed_gain_per_s=speed_gain_per_s, speed=vars(speed)
@@ -483,15 +473,13 @@ class SatisficingDriver(DelayedDriver):
         """(n,) rad: the far point's angle times ``far_gain`` plus the bend's feed-forward."""
         speed = np.maximum(observations[:, OBS_V_ETA], 0.0)
         far = visual_angle(observations, np.clip(self.far_time_s * speed, 10.0, 100.0))
-        curvature, distance = curvature_ahead(preview_points(observations))
-        window = (distance >= 0.5 * speed[:, None]) & (distance <= 1.5 * speed[:, None])
+        curvature, window = curvature_window(observations, 0.5, 1.5)
         bend = np.where(
             window.any(axis=1),
             np.sum(curvature * window, axis=1) / np.maximum(window.sum(axis=1), 1),
             curvature[:, 0],
         )
-        steady = bend * (self.preview.wheelbase_m + self.preview.understeer_s2pm * speed**2)
-        return self.far_gain * far + steady
+        return self.far_gain * far + steady_steering_rad(bend, speed)
 
     def _decide(
         self, seen: np.ndarray, before: np.ndarray, command: np.ndarray, memory: np.ndarray, noise: np.ndarray

@@ -20,6 +20,7 @@ from agents.imitation.estimation import FALLBACK_DELAY_STEPS, estimate_deadband,
 from agents.scripted import PRESETS
 from agents.test_drivers import TEST_DRIVERS, make_test_driver
 from agents.tuning_drivers import TUNING_DRIVERS, make_tuning_driver
+from hcs_gym.dynamics import DEFAULT_VEHICLE
 from hcs_gym.layout import (
     N_PREVIEW,
     OBS_SIZE,
@@ -229,7 +230,8 @@ def test_the_preview_driver_wants_the_arc_it_is_on() -> None:
     observation[PREVIEW_X_SLICE] = np.sin(curvature * arc_m) / curvature
     observation[PREVIEW_Y_SLICE] = (1.0 - np.cos(curvature * arc_m)) / curvature
     wanted = driver.wanted_steering(observation[None, :])[0]
-    steady = curvature * (driver.wheelbase_m + driver.understeer_s2pm * speed_mps**2)
+    vehicle = DEFAULT_VEHICLE
+    steady = curvature * (vehicle.wheelbase_m + vehicle.understeer_gradient_s2pm * speed_mps**2)
     assert wanted == pytest.approx(steady, rel=0.01)
     straight = observation.copy()
     straight[PREVIEW_X_SLICE], straight[PREVIEW_Y_SLICE] = arc_m, 0.0
