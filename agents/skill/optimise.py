@@ -93,10 +93,9 @@ def training_roads(
     return random_roads(seed, check_positive_int(count, "training roads"), length_m)
 
 
-def _fresh_episodes(roads: Sequence[Mapping[str, Any]], call: int) -> list[EpisodeSpec]:
-    """Call ``call``'s fresh roads: as many as ``roads``, of their first one's length (module docstring)."""
-    length_m = float(resolve_road(roads[0]).length_m)
-    return episodes_on(random_roads(FRESH_ROAD_SEED + call * len(roads), len(roads), length_m))
+def _fresh_episodes(count: int, length_m: float, call: int) -> list[EpisodeSpec]:
+    """Call ``call``'s ``count`` fresh roads of ``length_m`` (module docstring)."""
+    return episodes_on(random_roads(FRESH_ROAD_SEED + call * count, count, length_m))
 
 
 def mean_speed(rows: Sequence[Mapping[str, Any]]) -> float:
@@ -222,9 +221,12 @@ def optimise_skill(
     ValueError when the original model's J cannot be measured on the training roads."""
     road_list = training_roads() if roads is None else list(roads)
     episodes = episodes_on(road_list)
-    objective = SkillObjective(agent, index, episodes, speed_ratio=speed_ratio, use_ray=use_ray, scope=scope)
-    if fresh_roads:
-        objective.fresh_episodes = partial(_fresh_episodes, road_list)
+    fresh = None
+    if fresh_roads:  # as many roads as the training roads, of the first one's length
+        fresh = partial(_fresh_episodes, len(road_list), float(resolve_road(road_list[0]).length_m))
+    objective = SkillObjective(
+        agent, index, episodes, speed_ratio=speed_ratio, use_ray=use_ray, scope=scope, fresh_episodes=fresh
+    )
     before = objective.measure([agent])[0]
     if not (math.isfinite(before.J) and before.speed_mps > 0):
         raise ValueError(
