@@ -124,10 +124,13 @@ def main() -> int:
             demonstrations = load(paths[name]["train"]) + load(paths[name]["perturbed"])
             clean = load(paths[name]["train"])
             settings = estimated_settings(demonstrations)
+            checked = []
             if args.check_delay:
-                settings, _ = choose_settings(demonstrations, clean, settings, args.hidden, map_tasks)
+                settings, checked = choose_settings(demonstrations, clean, settings, args.hidden, map_tasks)
                 print(f"{name}: {'; '.join(settings.notes[-2:])}", flush=True)
-            settings, _ = choose_command_history(demonstrations, clean, settings, args.hidden, map_tasks)
+            settings, _ = choose_command_history(
+                demonstrations, clean, settings, args.hidden, map_tasks, checked=checked
+            )
             print(f"{name}: {settings.notes[-1]}", flush=True)
             delay, deadband = settings.delay_steps, settings.deadband_rad
             chosen[name] = f"{delay}, {settings.state_history}, {settings.command_history}"

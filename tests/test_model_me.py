@@ -279,6 +279,10 @@ def test_the_command_history_is_dropped_only_by_a_clear_margin(monkeypatch: pyte
     dropped, _ = choose_command_history([], [object()], settings)
     assert dropped.command_history == 0 and "chosen n_c 0" in dropped.notes[-1]
     assert (dropped.delay_steps, dropped.state_history) == (7, 4)
+    evaluated.clear()  # a window the delay check already evaluated is not trained again
+    before = Candidate(7, 4, 0.5, 0.5, 1.0, HISTORY)
+    _, reused = choose_command_history([], [object()], settings, checked=[before])
+    assert evaluated == [(7, 4, 0)] and reused[0] is before
     agent = personal_agent(7, 0.0, hidden=2, state_history=4, command_history=0)
     assert agent.representation.n_c == 0
 

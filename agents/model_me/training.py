@@ -210,11 +210,7 @@ def checked_candidates(
 
     if not clean_runs:
         raise ValueError("the closed-loop check needs at least one clean run (without perturbation)")
-    if hidden is None:
-        from agents.compare.recipes import HIDDEN_UNITS  # imports the comparison's RL baselines too
-
-        hidden = HIDDEN_UNITS
-    search = SearchSettings(piece_m=None, hidden_units=hidden)
+    search = SearchSettings(piece_m=None, hidden_units=recipe_hidden_units(hidden))
     problem = make_problem(list(training), list(clean_runs), search, (CHECK_ROADS, CHECK_ROAD_SEED))
     evaluate = partial(_evaluate_window, problem)
     results = (map_values or (lambda fn, items: [fn(item) for item in items]))(evaluate, list(windows))
@@ -265,13 +261,18 @@ def choose_command_history(
     settings: PersonalSettings,
     hidden: int | None = None,
     map_values: MapValues | None = None,
+    checked: Sequence[Candidate] = (),
 ) -> tuple[PersonalSettings, list[Candidate]]:
     """n_c of :data:`COMMAND_HISTORY_CHOICES` checked in closed loop at ``settings``' delay and n_s
     (module docstring; trained, driven and scored as :func:`checked_candidates`): n_c = 0 replaces
-    the recipe's n_c = 2 only if better by more than :data:`CHOICE_MARGIN`. Returns the settings
-    with the chosen n_c and a note, and both candidates."""
+    the recipe's n_c = 2 only if better by more than :data:`CHOICE_MARGIN`. ``checked``: candidates
+    already checked on the same runs (:func:`choose_settings`'), not evaluated again. Returns the
+    settings with the chosen n_c and a note, and both candidates."""
     windows = [(settings.delay_steps, settings.state_history, n_c) for n_c in COMMAND_HISTORY_CHOICES]
-    candidates = checked_candidates(training, clean_runs, windows, hidden, map_values)
+    known = {(c.delay_steps, c.state_history, c.command_history): c for c in checked}
+    missing = [window for window in windows if window not in known]
+    evaluated = iter(checked_candidates(training, clean_runs, missing, hidden, map_values) if missing else [])
+    candidates = [known[window] if window in known else next(evaluated) for window in windows]
     chosen = pick_candidate(candidates, delay_read=True)
     figures = "; ".join(candidate.describe() for candidate in candidates)
     verdict = (
@@ -297,6 +298,15 @@ def pick_candidate(candidates: Sequence[Candidate], delay_read: bool) -> Candida
     return best if best.value > candidates[0].value + margin_of(delay_read) else candidates[0]
 
 
+def recipe_hidden_units(hidden: int | None) -> int:
+    """``hidden``, or the recipe's :data:`agents.compare.recipes.HIDDEN_UNITS` when None."""
+    if hidden is not None:
+        return hidden
+    from agents.compare.recipes import HIDDEN_UNITS  # imports the comparison's RL baselines too
+
+    return HIDDEN_UNITS
+
+
 def personal_representation(
     delay_steps: int, state_history: int = HISTORY, command_history: int = HISTORY
 ) -> InputRepresentation:
@@ -318,13 +328,9 @@ def personal_agent(
     """An unfitted HCS model by the recipe with these settings; ``hidden`` caps the hidden units
     (default :data:`agents.compare.recipes.HIDDEN_UNITS`); ``overrides`` are further
     :class:`~agents.imitation.hcs.HCSAgent` keyword arguments."""
-    if hidden is None:
-        from agents.compare.recipes import HIDDEN_UNITS  # imports the comparison's RL baselines too
-
-        hidden = HIDDEN_UNITS
     return HCSAgent(
         personal_representation(delay_steps, state_history, command_history),
-        max_hidden_units=hidden,
+        max_hidden_units=recipe_hidden_units(hidden),
         steer_deadband_rad=deadband_rad,
         random_state=random_state,
         **overrides,
@@ -346,10 +352,11 @@ def train_personal_model(
     runs = [*training, *validation]
     settings = estimated_settings(runs)
     clean = [episode for episode in runs if not is_perturbed(episode)]
+    checked: list[Candidate] = []
     if choose:
-        settings, _ = choose_settings(training, clean, settings, hidden)
+        settings, checked = choose_settings(training, clean, settings, hidden)
     if clean:
-        settings, _ = choose_command_history(training, clean, settings, hidden)
+        settings, _ = choose_command_history(training, clean, settings, hidden, checked=checked)
     else:
         note = "no clean run: the command history is not checked"
         settings = settings._replace(notes=[*settings.notes, note])
