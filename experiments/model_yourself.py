@@ -32,7 +32,6 @@ Figures per driver (means over the training seeds):
 from __future__ import annotations
 
 import time
-from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
@@ -118,11 +117,10 @@ def main() -> int:
     models: dict[str, list[Any]] = {}
     closed: dict[tuple[str, str], list[tuple[float, float]]] = {}
     notes, driver_speed, chosen = [], {}, {}
-    with ExitStack() as session:  # a Ray session for the closed-loop checks
-        session.enter_context(ray_session())
+    with ray_session():  # for the closed-loop checks
         for name in specs:
-            demonstrations = load(paths[name]["train"]) + load(paths[name]["perturbed"])
             clean = load(paths[name]["train"])
+            demonstrations = clean + load(paths[name]["perturbed"])
             settings = estimated_settings(demonstrations)
             checked = []
             if args.check_delay:
