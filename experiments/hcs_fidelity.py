@@ -1,4 +1,4 @@
-"""Issue 6's fidelity figures for the five scripted presets: one table, true values, pass/fail.
+"""The HCS models' fidelity figures for the five scripted presets: one table, true values, pass/fail.
 
 For every preset of :mod:`agents.scripted`, its HCS model is made by the one recipe
 (:mod:`agents.compare.recipes`: ``preset_agent`` trained on ``shipped_demonstrations`` - the shipped
